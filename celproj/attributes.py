@@ -17,18 +17,79 @@ Per vertex ``w_j`` (``idx = j``) of face ``F`` of tetrahedron ``T``:
 
 Scalars are mapped to the pre-integration table's [0, 1] range by ``(s - lo) / (hi - lo)``
 (and the gradient by ``1 / (hi - lo)``).
+
+Positions far from the origin (``recentre``): float32 keeps 24 bits, so a mesh of extent 1 at
+1e6 from the origin keeps only 0.0625 of its coordinates, and the plane offsets ``a`` cancel
+catastrophically in the program's ``(a - n . v) / (n . r)``. As applications of the time did
+before uploading, the arrays can be built relative to an ``origin`` ``o`` in float64
+(``v - o``, ``a - n . o``), the translation going into the modelview in float64
+(:func:`program_parameters`, ``Renderer.render``). :func:`recentre_origin` picks ``o`` on a
+power-of-two grid as fine as the mesh's extent, so ``v - o`` is exact in float64 and
+coordinates that float32 held exactly (multiples of fine powers of two) stay exact; ``"auto"``
+re-centres only where the offset costs more than :data:`RECENTRE_BITS` bits, so meshes near the
+origin are drawn with their own coordinates, as the slides' application draws them.
 """
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 
 import numpy as np
 
 from .mesh import TetMesh
 
-__all__ = ["CellProjectionArrays", "build_arrays", "VERTICES_PER_CELL"]
+__all__ = ["CellProjectionArrays", "build_arrays", "recentre_origin", "translation",
+           "VERTICES_PER_CELL", "RECENTRE_BITS"]
 
 VERTICES_PER_CELL = 12  # 4 faces x 3 vertices
+
+#: ``recentre="auto"`` re-centres an axis whose offset from the origin exceeds
+#: ``2**RECENTRE_BITS`` times the grid step (the power of two at least the mesh's extent), i.e.
+#: where float32 positions would lose more than this many of their 24 bits to the offset.
+RECENTRE_BITS = 4
+
+
+def recentre_origin(bounds, mode="auto") -> np.ndarray:
+    """The float64 origin ``o`` (3,) the vertex arrays are built relative to.
+
+    Parameters
+    ----------
+    bounds : (2, 3) array_like
+        The mesh's bounding box.
+    mode : {"auto", "on", "off"} or bool
+        ``"off"`` (or False): ``o = 0``. ``"on"`` (or True): the box centre rounded to a
+        multiple of ``g``, the smallest power of two at least the box's largest side, per
+        axis. ``"auto"``: as ``"on"``, but an axis whose centre lies within
+        ``2**RECENTRE_BITS * g`` of 0 keeps ``o = 0`` (the offset costs at most that many bits).
+
+    Raises
+    ------
+    ValueError
+        An unknown mode, or non-finite bounds.
+    """
+    if mode is True or mode is False:
+        mode = "on" if mode else "off"
+    if mode not in ("auto", "on", "off"):
+        raise ValueError(f"recentre must be 'auto', 'on' or 'off', got {mode!r}")
+    b = np.asarray(bounds, np.float64).reshape(2, 3)
+    if not np.all(np.isfinite(b)):
+        raise ValueError("recentre: the mesh bounds are not finite")
+    if mode == "off":
+        return np.zeros(3)
+    extent = float(np.max(b[1] - b[0]))
+    step = 2.0 ** math.ceil(math.log2(extent)) if extent > 0 else 1.0
+    centre = 0.5 * (b[0] + b[1])
+    o = step * np.floor(centre / step + 0.5)
+    if mode == "auto":
+        o = np.where(np.abs(centre) > step * 2.0 ** RECENTRE_BITS, o, 0.0)
+    return o + 0.0                                   # no -0.0
+
+
+def translation(origin) -> np.ndarray:
+    """The float64 4x4 matrix ``T(o)`` that maps array coordinates ``v - o`` back to ``v``."""
+    t = np.eye(4)
+    t[:3, 3] = np.asarray(origin, np.float64).reshape(3)
+    return t
 
 
 @dataclass(eq=False)
@@ -51,6 +112,9 @@ class CellProjectionArrays:
         ``(lo, hi)`` of the mapping to [0, 1].
     max_scale : float
         Largest ``scale`` (maximum edge length) of all cells.
+    origin : float64 (3,)
+        What ``position`` (and the plane offsets) are relative to (:func:`recentre_origin`);
+        model coordinates are ``position[:, :3] + origin``.
     """
 
     position: np.ndarray
@@ -60,6 +124,7 @@ class CellProjectionArrays:
     face_normal: np.ndarray
     scalar_range: tuple
     max_scale: float
+    origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
 
     @property
     def n_cells(self) -> int:
@@ -77,7 +142,7 @@ class CellProjectionArrays:
         return self.face_normal @ v > 0.0
 
 
-def build_arrays(mesh: TetMesh, scalar_range=None) -> CellProjectionArrays:
+def build_arrays(mesh: TetMesh, scalar_range=None, recentre="auto") -> CellProjectionArrays:
     """Build the vertex arrays of ``mesh`` (see the module docstring).
 
     Parameters
@@ -85,6 +150,9 @@ def build_arrays(mesh: TetMesh, scalar_range=None) -> CellProjectionArrays:
     mesh : TetMesh
     scalar_range : (float, float), optional
         Scalar values mapped to 0 and 1; default the mesh's range (a constant field maps to 0).
+    recentre : {"auto", "on", "off"}
+        The origin of the arrays' coordinates (:func:`recentre_origin`); the arrays keep it as
+        ``origin``.
 
     Returns
     -------
@@ -111,13 +179,17 @@ def build_arrays(mesh: TetMesh, scalar_range=None) -> CellProjectionArrays:
     opp_n = np.where(flip[..., None], -opp_n, opp_n)
     opp_a = np.where(flip, -opp_a, opp_a)
 
+    origin = recentre_origin(mesh.bounds, recentre)
+    if np.any(origin):
+        # the plane n . x = a is n . (x - o) = a - n . o in the arrays' coordinates
+        opp_a = opp_a - opp_n @ origin
     scale = mesh.max_edge_lengths()                      # (n,)
     s = (mesh.scalars[glob] - lo) * inv                  # (n, 4, 3)
     g = conn.gradient * inv                              # (n, 3)
 
     m = n * VERTICES_PER_CELL
     position = np.empty((n, 4, 3, 4), np.float64)
-    position[..., :3] = mesh.points[glob]
+    position[..., :3] = mesh.points[glob] - origin
     position[..., 3] = opp_a
     color = np.empty((n, 4, 3, 4), np.float64)
     color[..., :3] = g[:, None, None, :]
@@ -134,10 +206,12 @@ def build_arrays(mesh: TetMesh, scalar_range=None) -> CellProjectionArrays:
         conn.normals,
         (lo, hi),
         float(scale.max()) if n else 0.0,
+        origin,
     )
 
 
-def program_parameters(camera, thickness_range: float, invalid: float = 1000.0) -> np.ndarray:
+def program_parameters(camera, thickness_range: float, invalid: float = 1000.0,
+                       origin=None) -> np.ndarray:
     """The program parameters ``c[0..95]`` of ``programs/weiler2002/cellproj.vp``.
 
     Parameters
@@ -151,13 +225,16 @@ def program_parameters(camera, thickness_range: float, invalid: float = 1000.0) 
     invalid : float
         The value that overwrites non-leaving ray parameters (``c[8].x``, the slides' 1000);
         it must exceed every cell's maximum edge length.
+    origin : float64 (3,), optional
+        The arrays' origin (:attr:`CellProjectionArrays.origin`): ``c[0..3]`` become the rows
+        of ``MVP T(origin)``, formed in float64.
 
     Returns
     -------
     float32 (96, 4)
     """
     c = np.zeros((96, 4), np.float64)
-    c[0:4] = camera.mvp
+    c[0:4] = camera.mvp if origin is None else camera.mvp @ translation(origin)
     c[8] = (invalid, 1.0 / thickness_range, 0.0, 0.0)
     c[11] = (-1.0, -1.0, 1.0, 0.0)
     c[12, :3] = camera.towards_viewer()

@@ -65,7 +65,7 @@ def vertex_demo(out=None, azimuth: float = 30.0, elevation: float = 20.0) -> int
     mesh = single_tetrahedron()
     arrays = build_arrays(mesh)
     cam = Camera.orbit(mesh.bounds, 256, 256, azimuth, elevation)
-    params = program_parameters(cam, thickness_range=arrays.max_scale)
+    params = program_parameters(cam, thickness_range=arrays.max_scale, origin=arrays.origin)
     prog = vp.assemble(programs.read("weiler2002/cellproj.vp"), source="weiler2002/cellproj.vp")
 
     front = arrays.front_face_mask(cam.towards_viewer())[0]          # (4,) faces of cell 0
@@ -130,10 +130,15 @@ def _add_render_arguments(r: argparse.ArgumentParser) -> None:
                    help="a model option (repeatable), VALUE as JSON or else a string, e.g. "
                         "ambient=0.5, colors=[[1,0,0]], alpha=ramp, far_weight=0.1")
     r.add_argument("--force", action="append", default=None, metavar="PART",
-                   choices=("sort", "depth_buffer", "lighting", "blending"),
+                   choices=("sort", "depth_buffer", "lighting", "blending", "table_3d"),
                    help="keep a part the model leaves out (repeatable): sort, depth_buffer, "
-                        "lighting, blending; the image stays the same, --json lists it "
-                        "under forced (for timing what leaving it out saves)")
+                        "lighting, blending (the image stays bit for bit), table_3d (within "
+                        "1/255); --json lists it under forced (for timing what leaving it "
+                        "out saves)")
+    r.add_argument("--recentre", default="auto", choices=("auto", "on", "off"),
+                   help="build the vertex arrays relative to an origin near the mesh, the "
+                        "translation folded into the modelview in float64 (default auto: "
+                        "where the mesh's offset would cost float32 positions over 4 bits)")
     r.add_argument("--json", action="store_true",
                    help="print one JSON object with settings, camera, counts and times")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -224,7 +229,7 @@ def render_command(args, out=None, err=None) -> int:
                        view=view, zoom=args.zoom, camera=camera, table_size=args.table_size,
                        progress=False if args.no_progress else None,
                        edge_fix=args.edge_fix, force=tuple(args.force or ()),
-                       model_options=_render_options(args))
+                       recentre=args.recentre, model_options=_render_options(args))
         res.stats["settings"]["output"] = args.output
         res.save(args.output)
     except (_ArgError, RenderError) as exc:

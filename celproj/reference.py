@@ -238,7 +238,8 @@ def _check_camera(camera: Camera):
 @numba.njit(cache=False, fastmath=False)
 def _edge(ia, ib, xw, yw, px, py):
     """Edge function of the directed edge ia -> ib at (px, py), with the symbolic perturbation
-    p + (eps, eps^2) deciding exact zeros. The value is computed from the edge's vertices in a
+    p + (eps, -eps^2) deciding exact zeros (the emulated rasterizer's top-left rule, y up: a
+    centre on a left or a top edge is inside, docs/pipeline.md). The value is computed from the edge's vertices in a
     canonical order (lower vertex id first), so the two triangles sharing an edge get exactly
     opposite values and every point is covered by exactly one of them."""
     if ia < ib:
@@ -249,11 +250,12 @@ def _edge(ia, ib, xw, yw, px, py):
     dy = yw[v] - yw[u]
     e = dx * (py - yw[u]) - dy * (px - xw[u])
     if e == 0.0:
-        # d/d(eps) of e at p + (eps, eps^2): -dy, or dx where dy == 0
+        # e at p + (eps, -eps^2) is -dy eps - dx eps^2: the sign of -dy, or of -dx where
+        # dy == 0 (a horizontal edge: the point moves down)
         if dy != 0.0:
             s = -1.0 if dy > 0.0 else 1.0
         else:
-            s = 1.0 if dx > 0.0 else -1.0
+            s = -1.0 if dx > 0.0 else 1.0
         return 0.0, sg * s
     return sg * e, (sg if e > 0.0 else -sg)
 

@@ -33,7 +33,7 @@ import numpy as np
 
 from gpuemu import gl
 
-from .attributes import build_arrays, program_parameters
+from .attributes import build_arrays, program_parameters, recentre_origin, translation
 from .camera import Camera
 from .mesh import TetMesh
 from .models import ModelRequest, model_setup
@@ -60,7 +60,7 @@ DEFAULT_EXTINCTION = 24.0
 
 #: The left-out parts ``force=`` can keep anyway (:meth:`Renderer.render`), in the order of
 #: ``stats["forced"]``; the keys of :func:`left_out_part`.
-FORCEABLE = ("sort", "depth_buffer", "lighting", "blending")
+FORCEABLE = ("sort", "depth_buffer", "lighting", "blending", "table_3d")
 
 
 def left_out_part(text: str) -> str | None:
@@ -343,12 +343,13 @@ class Renderer:
         self.mesh_label = "default scene (combustion chamber)" if mesh is None else \
             (str(mesh) if not isinstance(mesh, TetMesh) else (self.mesh.name or "TetMesh"))
 
-    def arrays(self, s_range):
-        """The vertex arrays for the scalar mapping ``s_range`` (cached)."""
-        key = (float(s_range[0]), float(s_range[1]))
+    def arrays(self, s_range, recentre="auto"):
+        """The vertex arrays for the scalar mapping ``s_range`` (cached), relative to the origin
+        :func:`celproj.attributes.recentre_origin` picks with ``recentre``."""
+        key = (float(s_range[0]), float(s_range[1]), str(recentre))
         a = self._arrays.get(key)
         if a is None:
-            a = build_arrays(self.mesh, key)
+            a = build_arrays(self.mesh, key[:2], recentre=recentre)
             self._arrays = {key: a}          # one mapping kept: they are large
             self._edge_attribs = {}
         return a
@@ -369,16 +370,14 @@ class Renderer:
                precision: str | None = None, batch_cells: int = DEFAULT_BATCH_CELLS,
                ordering: str = "auto", progress=None, engine: str = "numba",
                model_options: dict | None = None, edge_fix=False,
-               reference_tol: float = 1e-6, force=()) -> RenderResult:
+               reference_tol: float = 1e-6, force=(), recentre="auto") -> RenderResult:
         """Render one image. Parameters as :func:`render`."""
         if isinstance(force, str):
             force = (force,)
         force = tuple(dict.fromkeys(str(f).replace("-", "_") for f in (force or ())))
         for f in force:
             if f not in FORCEABLE:
-                extra = " (a 3D table where a 2D one serves would change the paths' texture " \
-                        "configuration: not forceable)" if f == "table_3d" else ""
-                raise RenderError(f"cannot force {f!r}{extra}; forceable parts: "
+                raise RenderError(f"cannot force {f!r}; forceable parts: "
                                   f"{', '.join(FORCEABLE)}")
         if force and path in ("raycast", "reference"):
             raise RenderError(f"force applies to the cell-projection paths, not {path!r}")
@@ -434,13 +433,18 @@ class Renderer:
             batch_cells = 0
         if batch_cells < 1:
             raise RenderError("batch_cells must be a positive integer")
+        if recentre is True or recentre is False:
+            recentre = "on" if recentre else "off"
+        if recentre not in ("auto", "on", "off"):
+            raise RenderError(f"recentre must be 'auto', 'on' or 'off', got {recentre!r}")
+        origin = recentre_origin(mesh.bounds, recentre)
         tf_obj = load_tf(tf, mesh)
         iso_t = tuple(float(v) for v in (iso or ()))
         req = ModelRequest(tf=tf_obj, iso=iso_t, lights=list(lights or []), path=path,
                            scalar_range=mesh.scalar_range, options=dict(model_options or {}),
                            default_tf=lambda: default_tf(mesh),
                            bounds=np.asarray(mesh.bounds, np.float64).reshape(2, 3),
-                           edge_fix=edge_fix)
+                           edge_fix=edge_fix, origin=origin)
         try:
             setup = model_setup(model, req)
         except (ValueError, TypeError) as exc:
@@ -450,7 +454,8 @@ class Renderer:
                                           req, table_size)
         # Only what the model really leaves out can be forced on; the rest of ``force`` is moot.
         model_left = {left_out_part(t) for t in setup.left_out}
-        forced = [f for f in FORCEABLE if f in force and f in model_left]
+        forced = [f for f in FORCEABLE if f in force and f in model_left
+                  and not (f == "table_3d" and path == "float")]   # the float path: no table
         pth = get_path(path)
         if precision is None:
             precision = "float" if path == "float" else "hardware"
@@ -464,13 +469,14 @@ class Renderer:
             nodes = (lo, hi) if hi > lo else (lo - 0.5, hi + 0.5)
         arrays_t0 = time.perf_counter()
         probe = TableResources(nodes, table_size, n_l, 1.0, min_texture_size, precision)
-        arrays = self.arrays(probe.s_range)
+        arrays = self.arrays(probe.s_range, recentre)
         D = float(arrays.max_scale)
         # Both cards' 3D tables clamp at the first length texel centre (notes 1b): the fix maps
         # l/D onto texel-centred length nodes on the GeForce3 and the Radeon 8500 alike.
         centred_length = edge_fix and path in ("geforce3", "radeon8500") and setup.table == "3d"
         res = TableResources(nodes, table_size, n_l, D, min_texture_size, precision,
-                             edge_fix=edge_fix, centred_length=centred_length)
+                             edge_fix=edge_fix, centred_length=centred_length,
+                             force_3d="table_3d" in forced)
         times["arrays"] = time.perf_counter() - arrays_t0
 
         # ---- the context and its state
@@ -503,14 +509,17 @@ class Renderer:
         ctx.MatrixMode(gl.PROJECTION)
         ctx.LoadMatrixf(np.asarray(cam.projection, np.float64).T.ravel())
         ctx.MatrixMode(gl.MODELVIEW)
-        ctx.LoadMatrixf(np.asarray(cam.modelview, np.float64).T.ravel())
+        # Re-centred arrays hold v - o: the translation T(o) is folded into the modelview in
+        # float64 before LoadMatrixf (celproj.attributes, "positions far from the origin").
+        ctx.LoadMatrixf((np.asarray(cam.modelview, np.float64)
+                         @ translation(arrays.origin)).T.ravel())
         ctx.TrackMatrixNV(gl.VERTEX_PROGRAM_NV, 0, gl.MODELVIEW_PROJECTION_NV, gl.IDENTITY_NV)
         # c[8].x, the invalid ray parameter: the slides' 1000 for meshes whose longest edge D is
         # at most 1, else 1000 D. It must exceed every cell's longest edge (invalid / scale > 1
         # clamps in the minimum), and the edge-artifact band (beta_j < lambda_exit / invalid,
         # docs/cell_projection.md) keeps the relative width it has with the slides' value.
         invalid = 1000.0 * max(1.0, D)
-        params = program_parameters(cam, D, invalid=invalid)
+        params = program_parameters(cam, D, invalid=invalid, origin=arrays.origin)
         for i in (8, 11, 12, 18, 19, 20):
             ctx.ProgramParameter4fvNV(gl.VERTEX_PROGRAM_NV, i, params[i])
         for i, v in {**edge_params, **setup.parameters}.items():
@@ -633,6 +642,7 @@ class Renderer:
                 "alpha_test": None if setup.alpha_test is None else
                 [gl.name(setup.alpha_test[0]), float(setup.alpha_test[1])],
                 "edge_fix": "on" if edge_fix else "off",
+                "recentre": recentre, "origin": [float(v) for v in arrays.origin],
                 "sorted": bool(setup.sort), "ordering": order_info,
                 "framebuffer": pth.color_format, "batch_cells": int(batch_cells),
                 "engine": engine, "path_setup": path_info,
@@ -768,9 +778,18 @@ def render(mesh=None, *, scalar: str | None = None, **kw) -> RenderResult:
         (:mod:`celproj.reports.accounting`): ``"sort"`` (the visibility order is computed and
         not used), ``"depth_buffer"`` (a depth buffer, test ALWAYS, writes on),
         ``"lighting"`` (the lit program's lighting instructions into temporaries),
-        ``"blending"`` (ONE, ZERO). Each applies only where the model leaves the part out
-        (listed in ``stats["forced"]``, dropped from ``stats["left_out"]``) and leaves the
-        image bit for bit unchanged. ``"table_3d"`` is refused (not forceable).
+        ``"blending"`` (ONE, ZERO), ``"table_3d"`` (a model's one-slice table built and
+        fetched as a full ``n_l``-slice 3D table; hardware paths only). Each applies only where
+        the model leaves the part out (listed in ``stats["forced"]``, dropped from
+        ``stats["left_out"]``) and leaves the image bit for bit unchanged, except
+        ``"table_3d"``: within 1/255 (trilinear weights between equal slices round
+        differently in float32).
+    recentre : {"auto", "on", "off"}
+        Build the vertex arrays relative to an origin near the mesh and fold the translation
+        into the modelview in float64 (:func:`celproj.attributes.recentre_origin`): ``"auto"``
+        (default) where the mesh's offset from the origin would cost float32 positions more
+        than 4 bits, ``"on"`` always, ``"off"`` never (the slides' model coordinates).
+        ``stats["settings"]["origin"]`` says which origin was used.
 
     Returns
     -------

@@ -80,6 +80,9 @@ class ModelRequest:
         Whether the render uses the edge-artifact fix (``--edge-fix on``).
     default_tf : callable () -> TransferFunction
         The renderer's default transfer function for this mesh.
+    origin : float64 (3,) or None
+        The origin the vertex arrays are relative to (``celproj.attributes.recentre_origin``);
+        program parameters that hold model-space points subtract it (None: 0).
     """
 
     tf: object = None
@@ -91,6 +94,7 @@ class ModelRequest:
     default_tf: Callable | None = None
     bounds: object = None
     edge_fix: bool = False
+    origin: object = None
 
     def transfer_function(self):
         return self.tf if self.tf is not None else self.default_tf()

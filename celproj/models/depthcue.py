@@ -21,7 +21,8 @@ point: each segment is weighted by its *front* depth. The exact depth-cued integ
 ``A l`` across a segment of length ``l``); docs/cell_projection_models.md measures it against
 :func:`celproj.reference.render_reference` (``depth_cue_sampling="continuous"`` vs
 ``"front"``). Everything is view independent except ``c[12]``, which the renderer sets per view
-anyway: ``c[40] = (c, 0)``, ``c[41] = (A, B, 0, 0)``.
+anyway: ``c[40] = (c, 0)``, ``c[41] = (A, B, 0, 0)`` (``c - o`` where the arrays are re-centred on
+``o``, ``ModelRequest.origin``).
 """
 from __future__ import annotations
 
@@ -74,6 +75,11 @@ def setup(req: ModelRequest) -> ModelSetup:
     if bounds is None:
         raise ValueError("the depth cue model needs the mesh's bounds (ModelRequest.bounds)")
     params = depthcue_parameters(bounds, fw)
+    origin = getattr(req, "origin", None)
+    if origin is not None and np.any(origin):
+        # the vertex arrays are relative to ``origin`` (re-centred): so is the centre c[40]
+        centre = _sphere(bounds)[0] - np.asarray(origin, np.float64)
+        params[40] = np.array([*centre, 0.0], np.float32)
     _, r = _sphere(bounds)
     tf = req.tf
     if tf is None:

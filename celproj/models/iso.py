@@ -245,6 +245,7 @@ def make_shader(texels_fn, modulate: bool, exact_segment=None, alpha_test: bool 
     """
 
     def shader(path, setup, res, ctx):
+        from ..paths import forced_3d
         from ..paths.common import upload_3d
         if path.name == "geforce3":
             from gpuemu import rc, ts
@@ -252,7 +253,7 @@ def make_shader(texels_fn, modulate: bool, exact_segment=None, alpha_test: bool 
             from ..paths.geforce3 import NvCellShader
             names = ctx.GenTextures(2)
             upload_3d(ctx, 0, names[0], gl.RGB8, _min_texture(res))
-            texels = texels_fn(setup, res)
+            texels = forced_3d(texels_fn, setup, res)
             upload_3d(ctx, 3, names[1], setup.table_format, texels)
             rc_name = "weiler2002/" + ("cellproj_modulate_geforce3.rc" if modulate
                                        else "cellproj_geforce3.rc")
@@ -267,7 +268,7 @@ def make_shader(texels_fn, modulate: bool, exact_segment=None, alpha_test: bool 
 
             from ..paths.radeon8500 import AtiCellShader
             name = ctx.GenTextures(1)[0]
-            texels = texels_fn(setup, res)
+            texels = forced_3d(texels_fn, setup, res)
             upload_3d(ctx, 0, name, setup.table_format, texels)
             afs_name = "weiler2002/" + ("cellproj_modulate_radeon8500.afs" if modulate
                                         else "cellproj_radeon8500.afs")

@@ -24,7 +24,7 @@ import importlib
 
 import numpy as np
 
-__all__ = ["get_path", "PATHS", "TableResources", "table_texels"]
+__all__ = ["get_path", "PATHS", "TableResources", "table_texels", "forced_3d"]
 
 PATHS = ("geforce3", "radeon8500", "float")
 
@@ -55,10 +55,14 @@ class TableResources:
     centred_length : bool
         The 3D table's length texels hold ``l_k = k D / (n_l - 1)`` (the edge fix's
         texel-centred length axis, GeForce3) instead of ``(k + 1/2) D / n_l``.
+    force_3d : bool
+        ``force=("table_3d",)``: a model that needs one slice gets a full ``n_l``-slice 3D
+        table anyway (:func:`table_texels`, :func:`forced_3d`), to measure what the 2D table
+        saves.
     """
 
     def __init__(self, nodes, n_s, n_l, thickness, min_texture_size=32, precision="hardware",
-                 edge_fix=False, centred_length=False):
+                 edge_fix=False, centred_length=False, force_3d=False):
         self.nodes = (float(nodes[0]), float(nodes[1]))
         self.n_s, self.n_l = int(n_s), int(n_l)
         span = self.nodes[1] - self.nodes[0]
@@ -69,6 +73,7 @@ class TableResources:
         self.precision = precision
         self.edge_fix = bool(edge_fix)
         self.centred_length = bool(centred_length)
+        self.force_3d = bool(force_3d)
 
     def to_tf_units(self, s_mapped):
         """Mapped scalars ([0, 1] over ``s_range``, float32) back to TF units (float64)."""
@@ -84,13 +89,16 @@ def table_texels(setup, res: TableResources) -> np.ndarray:
     (n_s - 1)`` (the attributes' mapping puts them on the centres), length ``(k + 1/2) D /
     n_l`` (with ``res.centred_length``: ``k D / (n_l - 1)``). A 2D table is one slice
     (depth 1), its length ignored by the segment (it passes
-    ``l = 1``). Cached by (model, TF, geometry).
+    ``l = 1``); with ``res.force_3d`` it gets ``n_l`` slices at the 3D table's lengths anyway
+    (the segment evaluated at each: the work a 3D table costs). Cached by (model, TF,
+    geometry).
 
     Returns
     -------
     float32 (depth, n_s, n_s, 4), values clamped to [0, 1] only by the texture format.
     """
-    depth = res.n_l if setup.table == "3d" else 1
+    three = setup.table == "3d" or getattr(res, "force_3d", False)
+    depth = res.n_l if three else 1
     key = (setup.name, repr(getattr(setup.optical, "key", None)),
            getattr(setup.tf, "key", None), res.nodes, res.n_s, depth, res.thickness,
            bool(res.centred_length and setup.table == "3d"),
@@ -102,7 +110,7 @@ def table_texels(setup, res: TableResources) -> np.ndarray:
     if setup.table == "3d" and res.centred_length:
         from ..edges import centred_length_nodes
         ln = centred_length_nodes(depth, res.thickness)
-    elif setup.table == "3d":
+    elif three:
         ln = (np.arange(depth) + 0.5) / depth * res.thickness
     else:
         ln = np.ones(1)
@@ -112,6 +120,16 @@ def table_texels(setup, res: TableResources) -> np.ndarray:
         _TABLE_CACHE.pop(next(iter(_TABLE_CACHE)))
     _TABLE_CACHE[key] = data
     return data
+
+
+def forced_3d(texels_fn, setup, res) -> np.ndarray:
+    """The table of a custom builder ``texels_fn(setup, res)``, as a 3D table of ``res.n_l``
+    slices when ``res.force_3d`` and the builder gives one slice (a builder without a length
+    axis is run once per slice: the work a 3D table of it costs); else its own table."""
+    texels = texels_fn(setup, res)
+    if getattr(res, "force_3d", False) and texels.shape[0] == 1 and res.n_l > 1:
+        texels = np.concatenate([texels] + [texels_fn(setup, res) for _ in range(res.n_l - 1)])
+    return np.ascontiguousarray(texels, np.float32)
 
 
 def get_path(name: str):

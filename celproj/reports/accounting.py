@@ -5,7 +5,8 @@ Every render reports what it did not run in ``stats["left_out"]`` (:mod:`celproj
 can force the part back on (``Renderer.render(force=...)``, which keeps the image bit for bit):
 the median time of the render with the part forced on minus the median time without, the same
 scene and settings, the renders interleaved in one run (method ``"forced"``). The difference is
-of two noisy medians: on a small scene it can be slightly negative. Where no switch exists the
+of two noisy medians: on a small scene it can be slightly negative (the forced 3D table is the
+one exception to bit for bit, below). Where no switch exists the
 part is timed in isolation with the code the renderer would have run (method ``"isolated"``),
 or reported as not measured, with the reason:
 
@@ -22,8 +23,15 @@ lighting instructions                  forced: ``force=("lighting",)``: the lit 
                                        lighting block (7 instructions, one light) into
                                        temporaries
 blending                               forced: ``force=("blending",)``: BlendFunc(ONE, ZERO)
-3D table (a 2D table serves)           not measured: a 3D table would change the paths'
-                                       texture configuration (``table_3d`` is not forceable)
+3D table (a 2D table serves)           forced: ``force=("table_3d",)``: the model's
+                                       one-slice table built and uploaded as a full
+                                       ``n_l``-slice 3D table (every slice evaluated, the
+                                       same fetch); the image agrees within 1/255, not bit
+                                       for bit (trilinear weights between equal slices
+                                       round differently in float32). Warm (the table cached,
+                                       per frame) and, as ``"forced-cold"``, with the table
+                                       cache cleared before every render (what a new TF
+                                       costs; not added to the total)
 pre-integration table (float path, or  isolated: :func:`celproj.preintegration.build_table`
 a model without a table)               of the render's TF at its table size (cache off);
                                        the renderer caches its table per TF and geometry,
@@ -53,7 +61,13 @@ def _median_time(fn, repeats: int) -> float:
     return float(np.median(ts))
 
 
-def forced_savings(renderer, render_kwargs: dict, parts, *, repeats: int = 3) -> dict:
+def _clear_tables() -> None:
+    from ..paths import _TABLE_CACHE
+    _TABLE_CACHE.clear()
+
+
+def forced_savings(renderer, render_kwargs: dict, parts, *, repeats: int = 3,
+                   cold_tables: bool = False) -> dict:
     """Median render time with each of ``parts`` forced on minus the median without.
 
     Parameters
@@ -66,6 +80,9 @@ def forced_savings(renderer, render_kwargs: dict, parts, *, repeats: int = 3) ->
     repeats : int
         Timed renders per variant (each variant rendered once more first, untimed, so compiled
         kernels and cached tables are warm); the variants are interleaved.
+    cold_tables : bool
+        Clear the pre-integration table cache before every timed render (both variants pay
+        their table build).
 
     Returns
     -------
@@ -81,6 +98,8 @@ def forced_savings(renderer, render_kwargs: dict, parts, *, repeats: int = 3) ->
     ts = {v: [] for v in variants}
     for _ in range(max(int(repeats), 1)):
         for v in variants:
+            if cold_tables:
+                _clear_tables()
             t0 = time.perf_counter()
             renderer.render(force=v, **kw)
             ts[v].append(time.perf_counter() - t0)
@@ -116,15 +135,17 @@ def time_saved(left_out, mesh, camera, tf=None, *, table_size: int = 64, repeats
     -------
     list of dict
         One per left-out part (and, for the visibility sort, a second ``"isolated"`` entry
-        when it was also forced): ``part`` (the text), ``seconds`` (float or None),
-        ``method`` (``"forced"``, ``"isolated"`` or ``"not measured"``), ``how``; forced
-        entries add ``base_seconds`` and ``forced_seconds`` (the two medians).
+        when it was also forced; for the 3D table a second ``"forced-cold"`` one): ``part``
+        (the text), ``seconds`` (float or None), ``method`` (``"forced"``,
+        ``"forced-cold"``, ``"isolated"`` or ``"not measured"``), ``how``; forced entries add
+        ``base_seconds`` and ``forced_seconds`` (the two medians).
     """
     from ..render import FORCEABLE, left_out_part
 
     forced = {}
     if renderer is not None and render_kwargs is not None:
-        parts = [p for p in FORCEABLE if p in {left_out_part(t) for t in left_out}]
+        parts = [p for p in FORCEABLE if p in {left_out_part(t) for t in left_out}
+                 and not (p == "table_3d" and render_kwargs.get("path") == "float")]
         if parts:
             forced = forced_savings(renderer, render_kwargs, parts, repeats=repeats)
     out = []
@@ -133,10 +154,20 @@ def time_saved(left_out, mesh, camera, tf=None, *, table_size: int = 64, repeats
         key = left_out_part(part)
         if key in forced:
             sec, base, with_part = forced[key]
+            note = (" (image within 1/255: trilinear weights between equal slices round "
+                    "differently; the table cached, per frame)" if key == "table_3d" else "")
             out.append({"part": part, "seconds": sec, "method": "forced",
                         "base_seconds": base, "forced_seconds": with_part,
                         "how": f"median render with force=({key!r},) minus median without, "
-                               f"{repeats} interleaved renders each"})
+                               f"{repeats} interleaved renders each" + note})
+            if key == "table_3d":
+                sec, base, with_part = forced_savings(renderer, render_kwargs, [key],
+                                                      repeats=repeats, cold_tables=True)[key]
+                out.append({"part": part, "seconds": sec, "method": "forced-cold",
+                            "base_seconds": base, "forced_seconds": with_part,
+                            "how": "the same with the table cache cleared before every "
+                                   "render: what a new TF costs more with the 3D table (not "
+                                   "added: the per-frame figure counts)"})
             if key != "sort":
                 continue
         if "visibility sort" in low:
@@ -161,10 +192,9 @@ def time_saved(left_out, mesh, camera, tf=None, *, table_size: int = 64, repeats
             out.append({"part": part, "seconds": sec, "method": "isolated",
                         "how": f"build_table(tf, {n}^3, cache off): once per TF, "
                                "the renderer caches it"})
-        elif key == "table_3d":
+        elif key == "table_3d" and renderer is not None and render_kwargs is not None:
             out.append({"part": part, "seconds": None, "method": "not measured",
-                        "how": "a 3D table would change the paths' texture configuration "
-                               "(not forceable)"})
+                        "how": "the float path has no table to make 3D"})
         elif key in FORCEABLE:
             out.append({"part": part, "seconds": None, "method": "not measured",
                         "how": "no renderer given to force it on"})

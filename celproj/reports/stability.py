@@ -20,7 +20,7 @@ Properties checked for every case and path (:func:`check`):
   ``unconverged_pixels == 0`` and ``max_error_bound <= tol``.
 
 The bounds are stated per case in :data:`BOUNDS` with where they come from (the precision
-table of docs/cell_projection.md, the edge-artifact band, float32 position rounding);
+table of docs/cell_projection.md, the edge-artifact band);
 docs/error_and_stability.md lists them with the measured figures.
 """
 from __future__ import annotations
@@ -71,19 +71,21 @@ RAYCAST_MAX_PASSES = 400
 #: * ``"edge_on"`` (maximum): interior faces exactly parallel to the rays (``r . n = 0``)
 #:   project to lines along which the invalid value undercuts the exit on every path (float
 #:   included): measured up to 0.23 (99th percentile 0.07 at 32x32); bound 0.3.
-#: * ``"far"`` (maximum 1: only finite and bounded is claimed): coordinates 1e6 from the
-#:   origin (float32 positions and plane offsets keep 0.0625 there, a quarter of a cell of a
-#:   4^3 box); vertices exactly on
-#:   pixel centres (a centre exactly on the silhouette is inside for the reference's half-open
-#:   rule, a ray along the boundary face, and outside for the rasterizer; both 0 and the full
-#:   thickness are limits of the integral).
+#: * ``"edge_artifact"`` (maximum 1: only finite and bounded is claimed over the image):
+#:   every grid vertex exactly on a pixel centre puts many centres exactly on edges two front
+#:   faces share (``beta_j = 0``), the exact case of the slides' edge artifact: the cell's
+#:   segment is lost there (measured 0.97 on every path, float included); the test asserts
+#:   that every pixel beyond the regular bound lies on a projected edge, and the same scene
+#:   with ``--edge-fix on`` (``vertices_on_pixel_centres_edge_fix``) is regular. The
+#:   reference decides centres on the silhouette by the rasterizer's top-left rule, so the
+#:   two agree on coverage there.
 BOUNDS = {
     "regular_p99": {"geforce3": 0.015, "radeon8500": 0.015, "float": 1e-3},
     "regular_max": {"geforce3": 0.5, "radeon8500": 0.5, "float": 0.5},
     "stiff": {"geforce3": 0.1, "radeon8500": 0.1, "float": 0.05},
     "degenerate": {"geforce3": 0.25, "radeon8500": 0.12, "float": 3e-3},
     "edge_on": {"geforce3": 0.3, "radeon8500": 0.3, "float": 0.3},
-    "far": {"geforce3": 1.0, "radeon8500": 1.0, "float": 1.0},
+    "edge_artifact": {"geforce3": 1.0, "radeon8500": 1.0, "float": 1.0},
 }
 
 
@@ -278,14 +280,21 @@ def stability_cases(size: int = 32, names=None) -> list[StabilityCase]:
                              max_bound=None)
     add("parallel_faces", parallel)
 
-    def on_centres():
+    def on_centres(edge_fix=False):
         m = box(4)
-        return StabilityCase("vertices_on_pixel_centres", "box along -z with every grid vertex "
-                             "exactly on a pixel centre: rays through edges and vertices", m,
-                             _axis_camera(size, px_per_unit=float(2 ** int(math.log2(size * 0.7)))),
-                             _tf(), bound=dict(BOUNDS["far"]), metric="max",
-                             max_bound=None)
+        name = "vertices_on_pixel_centres" + ("_edge_fix" if edge_fix else "")
+        fix = {"edge_fix": "on"} if edge_fix else {}
+        desc = ("box along -z with every grid vertex exactly on a pixel centre: rays through "
+                "edges and vertices")
+        cam = _axis_camera(size, px_per_unit=float(2 ** int(math.log2(size * 0.7))))
+        if edge_fix:
+            return StabilityCase(name, desc + ", with --edge-fix on", m, cam, _tf(),
+                                 render_options=fix)
+        return StabilityCase(name, desc + " (the slides' method: centres on shared edges are "
+                             "the edge artifact's exact case)", m, cam, _tf(),
+                             bound=dict(BOUNDS["edge_artifact"]), metric="max", max_bound=None)
     add("vertices_on_pixel_centres", on_centres)
+    add("vertices_on_pixel_centres_edge_fix", lambda: on_centres(True))
 
     def constant():
         m = box(4)
@@ -324,9 +333,8 @@ def stability_cases(size: int = 32, names=None) -> list[StabilityCase]:
         m = box(4)
         m = _with(m, points=m.points + 1e6, name="box(4) + 1e6")
         return StabilityCase("offset_1e6", "box of size 1 at 1e6 from the origin (float32 "
-                             "positions keep 0.0625)", m, _orbit(m, size), _tf(),
-                             bound=dict(BOUNDS["far"]), metric="max",
-                             max_bound=None)
+                             "positions keep only 0.0625 there: the renderer re-centres the "
+                             "vertex arrays, recentre='auto')", m, _orbit(m, size), _tf())
     add("offset_1e6", far)
 
     for label, scale in (("tiny", 1e-6), ("huge", 1e6)):
@@ -366,7 +374,8 @@ def stability_cases(size: int = 32, names=None) -> list[StabilityCase]:
 
 
 CASE_NAMES = ("stiff_extinction", "degenerate_cap", "degenerate_sliver", "degenerate_needle",
-              "parallel_faces", "vertices_on_pixel_centres", "equal_scalars", "scalars_at_tf_ends",
+              "parallel_faces", "vertices_on_pixel_centres",
+              "vertices_on_pixel_centres_edge_fix", "equal_scalars", "scalars_at_tf_ends",
               "huge_scalar_range", "tiny_scalar_range", "offset_1e6", "tiny_scale", "huge_scale",
               "nonconvex_hollow", "nonconvex_notched", "nz_near_zero", "nz_below_zero")
 

@@ -81,3 +81,64 @@ def test_program_parameters_layout():
     towards = np.linalg.inv(cam.modelview[:3, :3]) @ [0, 0, 1]
     np.testing.assert_allclose(c[12, :3], towards / np.linalg.norm(towards), rtol=1e-6)
     assert c[12, 3] == 0
+
+
+# ------------------------------------------------------------------------------ recentre
+def test_recentre_origin_grid_and_modes():
+    from celproj.attributes import RECENTRE_BITS, recentre_origin
+
+    unit = ((0, 0, 0), (1, 1, 1))
+    assert recentre_origin(unit, "off").tolist() == [0, 0, 0]
+    assert recentre_origin(unit, "auto").tolist() == [0, 0, 0]      # near the origin: kept
+    # on: the centre 0.5 rounded (halves up) to the grid step 1 = the extent's power of two
+    assert recentre_origin(unit, "on").tolist() == [1, 1, 1]
+    assert recentre_origin(unit, True).tolist() == [1, 1, 1]
+    far = ((1e6, -2e6, 3.0), (1e6 + 3.0, -2e6 + 1.0, 4.0))          # extent 3: step 4
+    o = recentre_origin(far, "auto")
+    assert o.tolist() == [1e6, -2e6, 0.0]       # 1e6 / 4 is a whole number; z (3.5) kept at 0
+    # the auto threshold: an offset of more than 2**RECENTRE_BITS grid steps
+    step = 1.0
+    edge = 2.0 ** RECENTRE_BITS * step
+    assert recentre_origin(((edge - 0.5,) * 3, (edge + 0.5,) * 3), "auto").tolist() == [0] * 3
+    assert recentre_origin(((edge + 0.5,) * 3, (edge + 1.5,) * 3), "auto").tolist() == [edge + 1] * 3
+    with pytest.raises(ValueError, match="recentre must be"):
+        recentre_origin(unit, "centre")
+    with pytest.raises(ValueError, match="not finite"):
+        recentre_origin(((0, 0, np.nan), (1, 1, 1)), "on")
+
+
+def test_recentred_arrays_are_exact_and_describe_the_same_planes():
+    # box(2) + 1e6: every coordinate a multiple of 1/2, so v - o is exact in float32 too
+    base = box(2)
+    far = TetMesh(base.points + 1e6, base.cells, base.scalars)
+    a0 = build_arrays(base)
+    a = build_arrays(far)                                     # auto: re-centred
+    assert a.origin.tolist() == [1e6 + 1] * 3                 # centre 1e6 + 1/2, halves up
+    # (box(2)'s float32 positions are exact, so a0 + 1e6 is the far mesh's coordinates)
+    np.testing.assert_array_equal(a.position[:, :3].astype(np.float64) + a.origin,
+                                  a0.position[:, :3].astype(np.float64) + 1e6)
+    # plane offsets: n . (v - o) = a - n . o; the same planes as the unshifted mesh's, moved
+    nrm = np.c_[a.texcoord[:, :2].astype(np.float64),
+                np.sqrt(np.maximum(1 - (a.texcoord[:, :2].astype(np.float64) ** 2).sum(1), 0))]
+    shift = nrm @ (np.full(3, 1e6) - a.origin)
+    np.testing.assert_allclose(a.position[:, 3], a0.position[:, 3] + shift, atol=1e-6)
+    np.testing.assert_array_equal(a.color, a0.color)
+    np.testing.assert_array_equal(a.texcoord, a0.texcoord)
+    # off: the slides' model coordinates, float32 of 1e6 + x (0.0625 apart)
+    off = build_arrays(far, recentre="off")
+    assert off.origin.tolist() == [0, 0, 0]
+    assert np.all(off.position[:, :3] >= 1e6 - 1)
+
+
+def test_program_parameters_fold_the_origin_into_the_mvp():
+    cam = Camera.orbit(((1e6, 1e6, 1e6), (1e6 + 1, 1e6 + 1, 1e6 + 1)), 32, 32, 30, 20)
+    o = np.full(3, 1e6 + 1)
+    c = program_parameters(cam, 1.0, origin=o)
+    # a model point p maps to mvp p; the re-centred point p - o through c[0..3] lands there
+    p = np.array([1e6 + 0.25, 1e6 + 0.75, 1e6 + 0.5, 1.0])
+    q = np.r_[p[:3] - o, 1.0]
+    want = cam.mvp @ p
+    np.testing.assert_allclose(c[0:4].astype(np.float64) @ q, want, atol=1e-6)
+    # without folding, float32 of the same matrix against the raw point is far off
+    raw = program_parameters(cam, 1.0)
+    assert np.abs(raw[0:4].astype(np.float64) @ p.astype(np.float32) - want).max() > 1e-3

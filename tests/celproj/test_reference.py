@@ -136,16 +136,17 @@ def test_single_tetrahedron_linear_colour_closed_form():
 def test_cube_axis_view_rays_through_edges_and_vertices():
     """box(4): 320 cells; pixel centres exactly on the grid lines x, y = k/4, so rays run along
     cell faces and edges and through vertices. Every ray inside the square gets the full
-    thickness 1, seamlessly; the boundary is half-open ([0, 1)) as the coverage rule's
-    perturbation (+eps, +eps^2) defines it."""
+    thickness 1, seamlessly; the boundary is half-open as the coverage rule's perturbation
+    (+eps, -eps^2) defines it, GL's top-left rule: x in [0, 1), y in (0, 1]."""
     mesh = const_mesh(box(4))
     cam = aligned_camera()
     o, r, L = pixel_rays(cam)
     xs = o[0, :, 0]
     assert np.array_equal(xs, -0.5 + np.arange(16) / 8) and np.array_equal(o[:, 0, 1], xs)
     img, st = render_reference(mesh, cam, const_tf())
-    inside = ((xs >= 0) & (xs < 1))
-    thick = (inside[None, :] & inside[:, None]).astype(float)
+    in_x = (xs >= 0) & (xs < 1)
+    in_y = (xs > 0) & (xs <= 1)
+    thick = (in_y[:, None] & in_x[None, :]).astype(float)
     np.testing.assert_allclose(img, ea_const(thick), rtol=0, atol=1e-13)
     assert np.array_equal(st["entries"], thick.astype(int))
     assert st["entries_skipped"] == 0 and st["step_cap_pixels"] == 0
@@ -165,25 +166,28 @@ def test_jittered_cube_slab(view):
 
 def test_grazing_rays_along_faces_of_a_tetrahedron():
     """Looking down -z, the faces x = 0 and y = 0 of the unit tetrahedron are parallel to the
-    rays, and the pixel column x = 0 lies in one of them. Thickness 1 - x - y, half-open."""
+    rays, and the pixel column x = 0 lies in one of them. Thickness 1 - x - y, half-open by
+    the top-left rule: the left edge x = 0 is in, the bottom edge y = 0 and the hypotenuse
+    (a right edge) are out."""
     mesh = single_tetrahedron()
     cam = aligned_camera()
     img, st = render_reference(mesh, cam, const_tf())
     xs = -0.5 + np.arange(16) / 8
     X, Y = np.meshgrid(xs, xs)
-    thick = np.where((X >= 0) & (Y >= 0) & (X + Y < 1), 1 - X - Y, 0.0)
+    thick = np.where((X >= 0) & (Y > 0) & (X + Y < 1), 1 - X - Y, 0.0)
     np.testing.assert_allclose(img, ea_const(thick), rtol=0, atol=1e-13)
 
 
 def test_hollow_box_two_entries():
-    """Cavity [1/4, 3/4]^3: rays through it enter twice and integrate 1/2 in all."""
+    """Cavity [1/4, 3/4]^3: rays through it enter twice and integrate 1/2 in all (edges by the
+    top-left rule: x in [., .), y in (., .])."""
     mesh = hollow_box(4, hole=0.5)
     cam = aligned_camera()
     img, st = render_reference(mesh, cam, const_tf())
     xs = -0.5 + np.arange(16) / 8
     X, Y = np.meshgrid(xs, xs)
-    sq = (X >= 0) & (X < 1) & (Y >= 0) & (Y < 1)
-    cav = (X >= 0.25) & (X < 0.75) & (Y >= 0.25) & (Y < 0.75)
+    sq = (X >= 0) & (X < 1) & (Y > 0) & (Y <= 1)
+    cav = (X >= 0.25) & (X < 0.75) & (Y > 0.25) & (Y <= 0.75)
     thick = np.where(cav, 0.5, np.where(sq, 1.0, 0.0))
     np.testing.assert_allclose(img, ea_const(thick), rtol=0, atol=1e-13)
     assert np.array_equal(st["entries"], sq.astype(int) + cav.astype(int))
@@ -208,8 +212,7 @@ def test_camera_inside_mesh_integrates_from_the_near_plane():
     cam = aligned_camera(near=2.5)
     img, _ = render_reference(mesh, cam, const_tf())
     xs = -0.5 + np.arange(16) / 8
-    inside = (xs >= 0) & (xs < 1)
-    sq = inside[None, :] & inside[:, None]
+    sq = ((xs > 0) & (xs <= 1))[:, None] & ((xs >= 0) & (xs < 1))[None, :]   # [y, x]
     np.testing.assert_allclose(img, ea_const(np.where(sq, 0.5, 0.0)), rtol=0, atol=1e-13)
     cam = aligned_camera(near=2.5, far=2.75)
     img, _ = render_reference(mesh, cam, const_tf())
@@ -302,14 +305,14 @@ def axis_cameras():
 def test_axis_views_follow_the_perturbed_ray(which):
     """Rays exactly along faces, along edges and through vertices of non-convex meshes, in all
     24 axis-aligned orientations: each pixel gets the thickness of the ray through the window
-    point perturbed by (+eps, +eps^2), here the sum of chords at (+1e-7, +1e-13) pixels."""
+    point perturbed by (+eps, -eps^2), here the sum of chords at (+1e-7, -1e-13) pixels."""
     mesh = const_mesh(notched_box(4) if which == "notched" else hollow_box(4))
     n_cams = 0
     for cam in axis_cameras():
         img, st = render_reference(mesh, cam, const_tf())
         inv = np.linalg.inv(cam.projection @ cam.modelview)
         xn = 2 * (np.arange(16) + 0.5 + 1e-7) / 16 - 1
-        yn = 2 * (np.arange(16) + 0.5 + 1e-13) / 16 - 1
+        yn = 2 * (np.arange(16) + 0.5 - 1e-13) / 16 - 1
         X, Y = np.meshgrid(xn, yn)
         one = np.ones_like(X)
         near = np.stack([X, Y, -one, one], -1) @ inv.T
@@ -448,8 +451,8 @@ def test_emission_and_absorption_only_slab():
     mesh = const_mesh(box(2))
     cam = aligned_camera()
     xs = -0.5 + np.arange(16) / 8
-    inside = (xs >= 0) & (xs < 1)
-    sq = (inside[None, :] & inside[:, None]).astype(float)
+    # [y, x], half-open by the top-left rule: x in [0, 1), y in (0, 1]
+    sq = (((xs > 0) & (xs <= 1))[:, None] & ((xs >= 0) & (xs < 1))[None, :]).astype(float)
     bg = np.array([0.2, 0.4, 0.6, 1.0])
     img, _ = render_reference(mesh, cam, const_tf(), EmissionOnly(), background=bg)
     exp = bg + np.concatenate([COLOR * TAU, [0.0]]) * sq[..., None]
@@ -492,8 +495,7 @@ def test_depth_cue(mode):
     mesh = const_mesh(box(2))
     cam = aligned_camera()
     xs = -0.5 + np.arange(16) / 8
-    inside = (xs >= 0) & (xs < 1)
-    sq = inside[None, :] & inside[:, None]
+    sq = ((xs > 0) & (xs <= 1))[:, None] & ((xs >= 0) & (xs < 1))[None, :]   # [y, x]
     tol = 1e-10
     img, st = render_reference(mesh, cam, const_tf(), model, tol=tol)
     exp = np.where(sq[..., None], COLOR * TAU * w_int, 0.0)
@@ -504,7 +506,7 @@ def test_depth_cue(mode):
     tet = const_mesh(single_tetrahedron())
     img, _ = render_reference(tet, cam, const_tf(), model, depth_cue_sampling="front")
     X, Y = np.meshgrid(xs, xs)
-    tri = (X >= 0) & (Y >= 0) & (X + Y < 1)
+    tri = (X >= 0) & (Y > 0) & (X + Y < 1)         # top-left rule: bottom edge y = 0 out
     exp = np.where(tri[..., None], COLOR * TAU * ((1 - X - Y) * weight(2 + X + Y))[..., None], 0.0)
     np.testing.assert_allclose(img[..., :3], exp, rtol=0, atol=1e-13)
 
@@ -517,8 +519,7 @@ def test_depth_cue_from_a_reference_point():
     img, _ = render_reference(mesh, cam, const_tf(), DepthCue(near=-0.5, far=0.5), tol=1e-10,
                               depth_reference=(0.5, 0.5, 0.5))
     xs = -0.5 + np.arange(16) / 8
-    inside = (xs >= 0) & (xs < 1)
-    sq = inside[None, :] & inside[:, None]
+    sq = ((xs > 0) & (xs <= 1))[:, None] & ((xs >= 0) & (xs < 1))[None, :]   # [y, x]
     np.testing.assert_allclose(img[..., :3], np.where(sq[..., None], COLOR * TAU * 0.5, 0.0), rtol=0, atol=1e-12)
 
 

@@ -436,10 +436,37 @@ def test_forcing_a_left_out_part_keeps_the_image_bit_for_bit(small_box, path, mo
                    for t in allf.stats["left_out"])
 
 
-def test_force_refuses_unknown_parts_and_the_3d_table(small_box):
-    with pytest.raises(RenderError, match="cannot force 'table_3d'.*not forceable"):
-        render(small_box, size=(8, 8), model="mip", force=("table_3d",))
+def test_force_refuses_unknown_parts(small_box):
     with pytest.raises(RenderError, match="cannot force 'zbuffer'; forceable parts: sort"):
         render(small_box, size=(8, 8), force="zbuffer")
     with pytest.raises(RenderError, match="not 'reference'"):
         render(small_box, size=(8, 8), path="reference", force=("sort",))
+
+
+@pytest.mark.parametrize("path", ("geforce3", "radeon8500", "float"))
+@pytest.mark.parametrize("model, extra", [
+    ("mip", {}),
+    ("iso", {"iso": [0.3, 0.6], "view": (90.0, 0.0)}),
+])
+def test_forcing_the_3d_table(path, model, extra):
+    # A model whose segments do not depend on the length uses one slice; force=table_3d
+    # builds the full n_l slices (each evaluated) and fetches from them. Equal slices: the
+    # trilinear result differs from the bilinear one only by float32 rounding of the
+    # weights, so the image agrees within 1/255 (RGBA8). The float path has no table.
+    mesh = box(3, field=lambda x, y, z: x)
+    kw = dict(size=(20, 20), path=path, model=model, table_size=16,
+              **{"view": (30.0, 20.0), **extra})
+    base = render(mesh, **kw)
+    one = render(mesh, force=("table_3d",), **kw)
+    assert any(t.lower().startswith("3d table") for t in base.stats["left_out"])
+    if path == "float":
+        assert one.stats["forced"] == []
+        np.testing.assert_array_equal(one.pixels.view(np.uint32), base.pixels.view(np.uint32))
+        return
+    assert one.stats["forced"] == ["table_3d"]
+    assert not any(t.lower().startswith("3d table") for t in one.stats["left_out"])
+    assert base.stats["settings"]["path_setup"]["table"].endswith("16x16x1")
+    assert one.stats["settings"]["path_setup"]["table"].endswith("16x16x16")
+    assert np.count_nonzero(base.pixels[..., :3]) > 50
+    assert np.abs(one.pixels.astype(np.float64) - base.pixels).max() <= 1 / 255 + 1e-7
+    assert one.stats["counts"] == base.stats["counts"]

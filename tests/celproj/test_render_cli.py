@@ -236,5 +236,24 @@ def test_force_keeps_the_image_and_lists_what_was_forced(mesh_file, tmp_path, ca
     ia, _ = read_image(a)
     ib, _ = read_image(b)
     np.testing.assert_array_equal(ia, ib)
-    code, out, err = run(base + ["-o", b, "--force", "table_3d"], capsys)
+    code, out, err = run(base + ["-o", b, "--force", "zbuffer"], capsys)
     assert code == 2 and "--force" in err
+
+
+def test_force_table_3d_and_recentre_on_the_command_line(tmp_path, capsys):
+    far = tmp_path / "far.off"
+    m = box(2, field="linear")
+    from celproj.mesh import TetMesh
+    write_off(TetMesh(m.points + 1e6, m.cells, m.scalars), far)
+    base = ["render", far, "--size", "16x16", "--model", "mip", "--json", "-o",
+            tmp_path / "a.png"]
+    code, out, err = run(base + ["--force", "table_3d"], capsys)
+    assert code == 0, err
+    st = json.loads(out)
+    assert st["forced"] == ["table_3d"] and st["settings"]["path_setup"]["table"].endswith("x64")
+    assert st["settings"]["recentre"] == "auto" and st["settings"]["origin"] == [1e6 + 1] * 3
+    code, out, err = run(base + ["--recentre", "off"], capsys)
+    assert code == 0, err
+    assert json.loads(out)["settings"]["origin"] == [0.0, 0.0, 0.0]
+    code, out, err = run(base + ["--recentre", "centre"], capsys)
+    assert code == 2 and "--recentre" in err

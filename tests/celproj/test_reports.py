@@ -169,7 +169,8 @@ def test_cli_doc_must_exist(tmp_path):
 # ------------------------------------------------------------------ run-time accounting
 @pytest.mark.parametrize("model, extra, forced_parts", [
     ("emission", {}, {"sort", "depth_buffer", "lighting"}),
-    ("iso", {"iso": [0.3, 0.6], "view": (90.0, 0.0)}, {"sort", "lighting", "blending"}),
+    ("iso", {"iso": [0.3, 0.6], "view": (90.0, 0.0)}, {"sort", "lighting", "blending",
+                                                       "table_3d"}),
 ])
 def test_accounting_measures_every_left_out_part_by_forcing_it(model, extra, forced_parts):
     from celproj import generators
@@ -190,14 +191,16 @@ def test_accounting_measures_every_left_out_part_by_forcing_it(model, extra, for
             assert math.isfinite(e["seconds"])
             assert e["base_seconds"] > 0 and e["forced_seconds"] > 0
             assert e["seconds"] == pytest.approx(e["forced_seconds"] - e["base_seconds"])
-    # every left-out part has a measured figure, except the 3D table (not forceable)
+    # every left-out part has a measured figure
     for t in lo:
         es = [e for e in entries if e["part"] == t]
         assert es, t
-        if left_out_part(t) == "table_3d":
-            assert es[0]["method"] == "not measured" and "not forceable" in es[0]["how"]
-        else:
-            assert any(e["seconds"] is not None for e in es), t
+        assert any(e["seconds"] is not None for e in es), t
+    # the 3D table: per frame (warm) and with the table built every render (cold)
+    t3 = [e for e in entries if left_out_part(e["part"]) == "table_3d"]
+    assert [e["method"] for e in t3] == (["forced", "forced-cold"] if model == "iso" else [])
+    for e in t3:
+        assert math.isfinite(e["seconds"]) and e["forced_seconds"] > 0
     # the sort is forced and also timed alone; the total counts it once
     sort = [e for e in entries if left_out_part(e["part"]) == "sort"]
     assert [e["method"] for e in sort] == ["forced", "isolated"]

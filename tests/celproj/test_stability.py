@@ -65,12 +65,46 @@ def test_parallel_faces():
     assert np.any(n @ r == 0.0)
 
 
+def _window_xy(case, pts):
+    x = np.c_[pts, np.ones(len(pts))] @ case.camera.mvp.T
+    vx, vy, vw, vh = case.camera.viewport
+    return np.c_[vx + (x[:, 0] / x[:, 3] + 1) * 0.5 * vw, vy + (x[:, 1] / x[:, 3] + 1) * 0.5 * vh]
+
+
 def test_vertices_on_pixel_centres():
     case, res = _assert_case("vertices_on_pixel_centres")
-    mvp = case.camera.mvp
-    x = np.c_[case.mesh.points, np.ones(case.mesh.n_points)] @ mvp.T
-    xw = (x[:, 0] + 1) * 0.5 * SIZE - 0.5
+    xw = _window_xy(case, case.mesh.points) - 0.5
     assert np.all(xw == np.round(xw))               # every vertex exactly on a pixel centre
+    # The slides' method loses the segment where a centre lies exactly on an edge two front
+    # faces share (beta_j = 0): every pixel beyond the regular bound is on a projected edge.
+    c = case.mesh.cells
+    edges = np.unique(np.sort(np.concatenate([c[:, [i, j]] for i in range(4)
+                                              for j in range(i + 1, 4)]), axis=1), axis=0)
+    w = _window_xy(case, case.mesh.points)
+    a, b = w[edges[:, 0]], w[edges[:, 1]]
+    regular = st.BOUNDS["regular_p99"]
+    for path in st.EMULATED_PATHS:
+        err = np.abs(np.asarray(res["images"][path], np.float64) - res["reference"]).max(axis=2)
+        bad = np.argwhere(err > regular[path])
+        assert len(bad) > 0                         # the artifact is there on every path
+        p = bad[:, ::-1] + 0.5                      # (x, y) centres; rows are y
+        d = b - a
+        t = np.clip(np.einsum("pk,ek->pe", p, d) - np.einsum("ek,ek->e", a, d)[None],
+                    0, None) / np.maximum(np.einsum("ek,ek->e", d, d), 1e-300)[None]
+        t = np.minimum(t, 1.0)
+        q = a[None] + t[..., None] * d[None]
+        dist = np.linalg.norm(q - p[:, None, :], axis=-1).min(axis=1)
+        assert dist.max() < 1e-9, f"{path}: a pixel off every projected edge is wrong"
+
+
+def test_vertices_on_pixel_centres_edge_fix():
+    # The same scene with the edge fix is regular; the reference's top-left rule for centres
+    # on the silhouette matches the rasterizer's, so coverage agrees pixel for pixel.
+    case, res = _assert_case("vertices_on_pixel_centres_edge_fix")
+    assert case.render_options == {"edge_fix": "on"}
+    cover_ref = res["reference"][..., 3] > 0
+    for path in st.EMULATED_PATHS:
+        assert np.array_equal(np.asarray(res["images"][path])[..., 3] > 0, cover_ref), path
 
 
 def test_equal_scalars():
@@ -94,7 +128,31 @@ def test_scalar_ranges(name):
 
 
 def test_offset_1e6():
-    _assert_case("offset_1e6")
+    case, res = _assert_case("offset_1e6")
+    # the arrays were re-centred on a point of the power-of-two grid near the mesh
+    assert res["stats"]["geforce3"]["settings"]["origin"] == [1e6 + 1] * 3
+
+
+def test_offset_1e6_without_recentring_is_far_off():
+    # recentre="off" keeps the slides' model coordinates: float32 keeps 0.0625 at 1e6, a
+    # quarter of a cell, and the plane offsets cancel: far beyond the regular bound.
+    case = st.get_case("offset_1e6", SIZE)
+    case.render_options = {"recentre": "off"}
+    res = st.run_case(case, paths=("float",))
+    err = np.abs(np.asarray(res["images"]["float"], np.float64) - res["reference"])
+    assert err.max() > 0.3 and np.percentile(err, 99) > 10 * case.bound["float"]
+    assert res["stats"]["float"]["settings"]["origin"] == [0.0, 0.0, 0.0]
+
+
+def test_sliver_keeps_its_float32_coordinates_when_recentred():
+    # The grid origin (1, 0, 0) subtracts exactly and keeps the sliver's 1e-12 offsets
+    # (y, z near 0); a box-centre origin would round the split point onto the edge.
+    case = st.get_case("degenerate_sliver", SIZE)
+    case.render_options = {"recentre": "on"}
+    res = st.run_case(case, paths=("geforce3", "float"))
+    assert res["stats"]["float"]["settings"]["origin"] == [1.0, 0.0, 0.0]
+    for path in ("geforce3", "float"):
+        assert res["checks"][path]["ok"], (path, res["figures"][path])
 
 
 @pytest.mark.parametrize("name", ["tiny_scale", "huge_scale"])
@@ -149,12 +207,14 @@ def test_raycast_finite_and_bounded(name):
 
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["tiny_scalar_range", "offset_1e6", "degenerate_sliver",
-                                  "degenerate_needle", "degenerate_cap"])
+                                  "degenerate_needle", "degenerate_cap",
+                                  "vertices_on_pixel_centres"])
 def test_raycast_error_on_the_fixed_cases(name):
     # Fixed in celproj.raycast: scalars normalised and positions re-centred in float64 before
     # the float32 maps (tiny_scalar_range p99 was 0.94, offset_1e6 max 0.68), and both
     # scalars of a segment from its own cell (degenerate slivers/needles: max 0.12 / 0.10).
-    # Measured now: p99 <= 0.003, max <= 0.007 on all five (32 x 32, RGBA8 table).
+    # Measured now: p99 <= 0.003, max <= 0.007 on all six (32 x 32, RGBA8 table); the pixel
+    # centres case since the reference follows the rasterizer's top-left rule (max 0.0028).
     case = st.get_case(name, SIZE)
     res = st.run_case(case, paths=("raycast",), convergence=False)
     fig = res["figures"]["raycast"]
