@@ -240,22 +240,30 @@ class Context(ArbFragmentProgramMixin):
         configuration does not replace depth, the function is monotone); fragments that fail
         it are never shaded. Images are identical either way; only the shading work (and
         ``last_draw.counters["early_depth_killed"]``) differs. Also settable later as the
-        attribute of the same name. See docs/ray_casting.md ("GL additions").
+        attribute of the same name. See docs/ray_casting.md ("GL additions"). It does not
+        apply while the stencil test or a polygon offset is active.
+    stencil : bool
+        Whether there is a stencil buffer (section 4.1.5).
+    stencil_bits : int
+        Its precision, 1..8 (8, as the D24S8 format of the 2002 hardware).
     """
 
     def __init__(self, width: int, height: int, color: str = "rgba8", depth: bool = True, *,
                  strict: bool = False, engine: str = "numba", subpixel_bits: int = 8,
                  depth_bits: int = 24, alpha: bool = True, guard_band: float = 16.0,
-                 aux_buffers: int = 0, early_depth_test: bool = False) -> None:
+                 aux_buffers: int = 0, early_depth_test: bool = False, stencil: bool = False,
+                 stencil_bits: int = 8) -> None:
         from .pipeline.framebuffer import Framebuffer
-        from .pipeline.state import FogState, FragmentOpsState, TexUnitState
+        from .pipeline.state import FogState, FragmentOpsState, PolygonOffsetState, \
+            TexUnitState
 
         if engine not in ("numba", "numpy"):
             raise ValueError(f"engine must be 'numba' or 'numpy', not {engine!r}")
         self.width, self.height = int(width), int(height)
         self.framebuffer = Framebuffer(width, height, color=color, depth=depth,
                                        depth_bits=depth_bits, alpha=alpha,
-                                       aux_buffers=aux_buffers)
+                                       aux_buffers=aux_buffers, stencil=stencil,
+                                       stencil_bits=stencil_bits)
         self.early_depth_test = bool(early_depth_test)
         self.strict = bool(strict)
         self.engine = engine
@@ -285,6 +293,13 @@ class Context(ArbFragmentProgramMixin):
         self.cull_face = gl.BACK
         self.front_face = gl.CCW
         self.shade_model = gl.SMOOTH
+        # ---- rasterization state of points, lines and polygon modes (§3.3-3.5)
+        self.point_size = 1.0
+        self.line_width = 1.0
+        self.line_stipple = (1, 0xFFFF)               # (repeat count r, pattern p)
+        self.polygon_mode = {gl.FRONT: gl.FILL, gl.BACK: gl.FILL}
+        self.polygon_offset = PolygonOffsetState()
+        self.edge_flag = True
 
         # ---- current vertex attributes (conventional ones alias NV attributes, Table X.2)
         self.current = np.zeros((NUM_ATTRIBS, 4), np.float32)
@@ -294,11 +309,13 @@ class Context(ArbFragmentProgramMixin):
         self.current[A_WEIGHT] = (1.0, 0.0, 0.0, 1.0)
         self._begin_mode = None
         self._begin_rows: list[np.ndarray] = []
+        self._begin_edges: list[bool] = []
 
         # ---- vertex arrays
         self.arrays = {k: _ArrayState() for k in (gl.VERTEX_ARRAY, gl.COLOR_ARRAY,
                                                   gl.NORMAL_ARRAY, gl.SECONDARY_COLOR_ARRAY,
                                                   gl.FOG_COORDINATE_ARRAY)}
+        self.edge_flag_array = _ArrayState()
         self.texcoord_arrays = [_ArrayState() for _ in range(MAX_TEXTURE_UNITS)]
         self.attrib_arrays = [_ArrayState() for _ in range(NUM_ATTRIBS)]
 
@@ -353,7 +370,10 @@ class Context(ArbFragmentProgramMixin):
         return {gl.DEPTH_TEST, gl.BLEND, gl.ALPHA_TEST, gl.SCISSOR_TEST, gl.CULL_FACE, gl.FOG,
                 gl.DITHER, gl.LIGHTING, gl.COLOR_SUM, gl.VERTEX_PROGRAM_NV,
                 gl.VERTEX_PROGRAM_TWO_SIDE_NV, gl.VERTEX_PROGRAM_POINT_SIZE_NV,
-                gl.FRAGMENT_PROGRAM_ARB, *FRAGMENT_CAPS, *_TEX_TARGETS}
+                gl.FRAGMENT_PROGRAM_ARB, gl.STENCIL_TEST, gl.COLOR_LOGIC_OP, gl.INDEX_LOGIC_OP,
+                gl.POLYGON_OFFSET_FILL, gl.POLYGON_OFFSET_LINE, gl.POLYGON_OFFSET_POINT,
+                gl.LINE_STIPPLE, gl.POINT_SMOOTH, gl.LINE_SMOOTH, gl.POLYGON_SMOOTH,
+                *FRAGMENT_CAPS, *_TEX_TARGETS}
 
     def _set_cap(self, cap: int, on: bool, what: str) -> None:
         if cap not in self._caps():
@@ -377,6 +397,16 @@ class Context(ArbFragmentProgramMixin):
                 o.scissor.box = (0, 0, self.width, self.height)
         elif cap == gl.DITHER:
             o.dither = on
+        elif cap == gl.STENCIL_TEST:
+            o.stencil.enabled = on
+        elif cap == gl.COLOR_LOGIC_OP:
+            o.logic_op.enabled = on
+        elif cap == gl.POLYGON_OFFSET_FILL:
+            self.polygon_offset.fill = on
+        elif cap == gl.POLYGON_OFFSET_LINE:
+            self.polygon_offset.line = on
+        elif cap == gl.POLYGON_OFFSET_POINT:
+            self.polygon_offset.point = on
         elif cap == gl.FOG:
             self.fog.enabled = on
         elif cap == gl.COLOR_SUM:
@@ -464,6 +494,94 @@ class Context(ArbFragmentProgramMixin):
         self.ops.clear.set_depth(depth)
 
     @_gl_command
+    def ClearStencil(self, s) -> None:
+        """ClearStencil(s): masked to the stencil buffer's bits when it is used (§4.2.3)."""
+        self.ops.clear.stencil = int(s)
+
+    @_gl_command
+    def StencilFunc(self, func: int, ref, mask) -> None:
+        """StencilFunc(func, ref, mask) (§4.1.5)."""
+        if func not in self._COMPARE:
+            raise GLError(gl.INVALID_ENUM, f"StencilFunc: {_enum_name(func)}")
+        self.ops.stencil.set_func(func, int(ref), int(mask))
+
+    @_gl_command
+    def StencilOp(self, fail: int, zfail: int, zpass: int) -> None:
+        """StencilOp(sfail, dpfail, dppass); INCR_WRAP / DECR_WRAP of EXT_stencil_wrap."""
+        self._state_call(lambda: self.ops.stencil.set_op(fail, zfail, zpass), "StencilOp")
+
+    @_gl_command
+    def StencilMask(self, mask) -> None:
+        """StencilMask(mask) (§4.2.2): the bits of the stencil buffer that writes change."""
+        self.ops.stencil.writemask = int(mask) & 0xFFFFFFFF
+
+    @_gl_command
+    def LogicOp(self, opcode: int) -> None:
+        """LogicOp(opcode) (§4.1.10, Table 4.2)."""
+        from .pipeline.state import LOGIC_OPS
+        if opcode not in LOGIC_OPS:
+            raise GLError(gl.INVALID_ENUM, f"LogicOp: {_enum_name(opcode)}")
+        self.ops.logic_op.op = opcode
+
+    @_gl_command
+    def PolygonOffset(self, factor, units) -> None:
+        """PolygonOffset(factor, units) (§3.5.5)."""
+        self.polygon_offset.factor = float(np.float32(factor))
+        self.polygon_offset.units = float(np.float32(units))
+
+    @_gl_command
+    def PolygonMode(self, face: int, mode: int) -> None:
+        """PolygonMode(face, mode) (§3.5.4)."""
+        if face not in (gl.FRONT, gl.BACK, gl.FRONT_AND_BACK):
+            raise GLError(gl.INVALID_ENUM, f"PolygonMode: face {_enum_name(face)}")
+        if mode not in (gl.POINT, gl.LINE, gl.FILL):
+            raise GLError(gl.INVALID_ENUM, f"PolygonMode: mode {_enum_name(mode)}")
+        for f in ((gl.FRONT, gl.BACK) if face == gl.FRONT_AND_BACK else (face,)):
+            self.polygon_mode[f] = mode
+
+    #: ALIASED_POINT_SIZE_RANGE and ALIASED_LINE_WIDTH_RANGE (implementation dependent;
+    #: 64 and 10 like the GeForce3/4 drivers of 2002).
+    MAX_POINT_SIZE = 64.0
+    MAX_LINE_WIDTH = 10.0
+
+    @_gl_command
+    def PointSize(self, size) -> None:
+        """PointSize(size) (§3.3); size <= 0 is INVALID_VALUE."""
+        if not float(size) > 0.0:
+            raise GLError(gl.INVALID_VALUE, f"PointSize: {size} is not positive")
+        self.point_size = float(np.float32(size))
+
+    @_gl_command
+    def LineWidth(self, width) -> None:
+        """LineWidth(width) (§3.4); width <= 0 is INVALID_VALUE."""
+        if not float(width) > 0.0:
+            raise GLError(gl.INVALID_VALUE, f"LineWidth: {width} is not positive")
+        self.line_width = float(np.float32(width))
+
+    @_gl_command
+    def LineStipple(self, factor, pattern) -> None:
+        """LineStipple(factor, pattern) (§3.4.2): factor clamped to [1, 256], the low 16
+        bits of pattern."""
+        self.line_stipple = (min(max(int(factor), 1), 256), int(pattern) & 0xFFFF)
+
+    @_gl_command
+    @_inside_begin
+    def EdgeFlag(self, flag) -> None:
+        """EdgeFlag(flag) (§2.6.2): whether edges starting at the next vertices are
+        boundary edges."""
+        self.edge_flag = bool(flag)
+
+    EdgeFlagv = EdgeFlag
+
+    @_gl_command
+    def EdgeFlagPointer(self, stride, pointer) -> None:
+        """EdgeFlagPointer(stride, pointer) (§2.8): booleans (one byte each)."""
+        if stride < 0:
+            raise GLError(gl.INVALID_VALUE, "EdgeFlagPointer: negative stride")
+        a = self.edge_flag_array
+        a.size, a.type, a.stride, a.pointer = 1, gl.UNSIGNED_BYTE, int(stride), pointer
+
+    @_gl_command
     def Clear(self, mask: int) -> None:
         allowed = gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT | gl.STENCIL_BUFFER_BIT | \
             gl.ACCUM_BUFFER_BIT
@@ -474,7 +592,9 @@ class Context(ArbFragmentProgramMixin):
                                and self.framebuffer.depth is not None,
                                clear=self.ops.clear, color_mask=self.ops.color_mask,
                                depth_mask=self.ops.depth.mask,
-                               scissor=self.ops.scissor if self.ops.scissor.enabled else None)
+                               scissor=self.ops.scissor if self.ops.scissor.enabled else None,
+                               stencil=bool(mask & gl.STENCIL_BUFFER_BIT),
+                               stencil_mask=self.ops.stencil.writemask)
 
     def _state_call(self, fn, what: str) -> None:
         try:
@@ -1759,6 +1879,27 @@ class Context(ArbFragmentProgramMixin):
             gl.PIXEL_COUNTER_BITS_NV: lambda: np.asarray([self.QUERY_COUNTER_BITS]),
             gl.CURRENT_OCCLUSION_QUERY_ID_NV: lambda: np.asarray(
                 [0 if self._active_query is None else self._active_query.name]),
+            gl.STENCIL_BITS: lambda: np.asarray([self.framebuffer.stencil_bits]),
+            gl.STENCIL_FUNC: lambda: np.asarray([self.ops.stencil.func]),
+            gl.STENCIL_REF: lambda: np.asarray([self.ops.stencil.ref]),
+            gl.STENCIL_VALUE_MASK: lambda: np.asarray([self.ops.stencil.value_mask]),
+            gl.STENCIL_WRITEMASK: lambda: np.asarray([self.ops.stencil.writemask]),
+            gl.STENCIL_FAIL: lambda: np.asarray([self.ops.stencil.fail]),
+            gl.STENCIL_PASS_DEPTH_FAIL: lambda: np.asarray([self.ops.stencil.zfail]),
+            gl.STENCIL_PASS_DEPTH_PASS: lambda: np.asarray([self.ops.stencil.zpass]),
+            gl.STENCIL_CLEAR_VALUE: lambda: np.asarray([self.ops.clear.stencil]),
+            gl.LOGIC_OP_MODE: lambda: np.asarray([self.ops.logic_op.op]),
+            gl.POLYGON_OFFSET_FACTOR: lambda: np.asarray([self.polygon_offset.factor]),
+            gl.POLYGON_OFFSET_UNITS: lambda: np.asarray([self.polygon_offset.units]),
+            gl.POLYGON_MODE: lambda: np.asarray([self.polygon_mode[gl.FRONT],
+                                                 self.polygon_mode[gl.BACK]]),
+            gl.POINT_SIZE: lambda: np.asarray([self.point_size]),
+            gl.LINE_WIDTH: lambda: np.asarray([self.line_width]),
+            gl.LINE_STIPPLE_REPEAT: lambda: np.asarray([self.line_stipple[0]]),
+            gl.LINE_STIPPLE_PATTERN: lambda: np.asarray([self.line_stipple[1]]),
+            gl.EDGE_FLAG: lambda: np.asarray([1.0 if self.edge_flag else 0.0]),
+            gl.ALIASED_POINT_SIZE_RANGE: lambda: np.asarray([1.0, self.MAX_POINT_SIZE]),
+            gl.ALIASED_LINE_WIDTH_RANGE: lambda: np.asarray([1.0, self.MAX_LINE_WIDTH]),
         }
         f = table.get(pname)
         if f is None and pname in self._caps():
@@ -1818,6 +1959,13 @@ class Context(ArbFragmentProgramMixin):
             raise GLError(gl.INVALID_VALUE, "ReadPixels: negative size")
         if type not in (gl.FLOAT, gl.UNSIGNED_BYTE):
             raise GLError(gl.INVALID_ENUM, f"ReadPixels: type {_enum_name(type)}")
+        if format == gl.STENCIL_INDEX:
+            if self.framebuffer.stencil is None:
+                raise GLError(gl.INVALID_OPERATION, "ReadPixels: no stencil buffer")
+            v = self.framebuffer.read_stencil(x, y, width, height)
+            # Index values go through as integers (§4.3.2 with the default pixel-transfer
+            # state); FLOAT gives the index value itself.
+            return v.astype(np.float32) if type == gl.FLOAT else v
         if format == gl.DEPTH_COMPONENT:
             if self.framebuffer.depth is None:
                 raise GLError(gl.INVALID_OPERATION, "ReadPixels: no depth buffer")
@@ -2151,6 +2299,11 @@ class Context(ArbFragmentProgramMixin):
         if not (self.early_depth_test and d.enabled and self.framebuffer.depth is not None
                 and d.func in self._EARLY_DEPTH_FUNCS):
             return False
+        if self.ops.stencil.enabled and self.framebuffer.stencil is not None:
+            return False        # a depth failure updates the stencil buffer (dpfail)
+        po = self.polygon_offset
+        if po.fill or po.line or po.point:
+            return False        # the offset is added in the per-fragment operations
         # A configuration that may replace the fragment's depth must be shaded first; one
         # that says it does not (``writes_depth = False``) and texenv may be tested early.
         return shader is None or getattr(shader, "writes_depth", True) is False

@@ -1,7 +1,8 @@
 """Per-fragment operations of GL 1.4 chapter 4.1, in the GL order (FAITHFULNESS 84-88):
 
-pixel ownership -> scissor -> alpha test -> (stencil: none) -> depth test -> blend ->
-(dither: off) -> (logic op: none) -> color / depth writes under ColorMask / DepthMask.
+pixel ownership -> scissor -> alpha test -> stencil test -> depth test -> blend ->
+(dither: off) -> logic op -> color / depth / stencil writes under ColorMask / DepthMask /
+StencilMask.
 
 Fragments arrive in primitive submission order (:class:`~gpuemu.pipeline.fragments.Fragments`)
 and several may land on one pixel; the depth test and blending of each one see the result of
@@ -11,9 +12,14 @@ all earlier ones, exactly as a sequential GL implementation. Two executors do th
   fragments of its pixel; layer r holds the r-th fragment of every pixel, so inside a layer no
   pixel repeats and the depth test and blend are one vectorised step. Layers run in rank order.
 * ``backend="numba"``: one loop in fragment order, generated as straight-line Python source for
-  the state key (depth function, depth write, blend equation and factors, color mask, formats),
-  ``numba.njit``-ed with ``fastmath=False`` and cached in memory by that key; the blend
-  constant color is passed as data.
+  the state key (depth function, depth write, blend equation and factors, color mask, formats,
+  stencil function and actions, logic op), ``numba.njit``-ed with ``fastmath=False`` and
+  cached in memory by that key; the blend constant color and the stencil reference and masks
+  are passed as data.
+
+The stencil test and the logic op read and write the buffers, so they are part of the ordered
+stage; their arithmetic is integer (exact), written once as source text that both executors
+evaluate (the NumPy one on arrays), so the two cannot drift apart.
 
 Both do the same float32 operations in the same order, so they are bit-identical (tested).
 The order-independent tests (ownership, scissor, alpha) and the quantisation of the incoming
@@ -32,7 +38,7 @@ from .framebuffer import UNORM8_TO_FLOAT, Framebuffer, quantize_unorm8
 from .state import FragmentOpsState
 
 __all__ = ["FragmentCounters", "apply_fragment_ops", "state_key", "kernel_cache_size",
-           "BACKENDS"]
+           "BACKENDS", "LOGIC_OP_SOURCE", "STENCIL_OP_SOURCE"]
 
 BACKENDS = ("numpy", "numba")
 
@@ -49,8 +55,11 @@ class FragmentCounters:
 
     ``killed_shader`` counts fragments that arrived with ``keep`` False (texture-shader
     CULL_FRAGMENT, combiner / ATI discards). ``passed`` = fragments that passed every test;
-    ``blended`` = those of them that went through blending; ``color_writes`` = those that
-    updated at least one color component; ``depth_writes`` = depth buffer updates.
+    ``blended`` = those of them that went through blending (or a logic op other than COPY,
+    which replaces it); ``color_writes`` = those that updated at least one color component;
+    ``depth_writes`` = depth buffer updates; ``stencil_writes`` = stencil buffer updates (an
+    action other than KEEP under a non-zero StencilMask, whether the fragment then passes
+    or not).
     """
 
     fragments_in: int = 0
@@ -58,11 +67,13 @@ class FragmentCounters:
     killed_ownership: int = 0
     killed_scissor: int = 0
     killed_alpha: int = 0
+    killed_stencil: int = 0
     killed_depth: int = 0
     passed: int = 0
     blended: int = 0
     color_writes: int = 0
     depth_writes: int = 0
+    stencil_writes: int = 0
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -84,13 +95,20 @@ def _compare(func: int, a: np.ndarray, b) -> np.ndarray:
 
 
 def state_key(fb: Framebuffer, state: FragmentOpsState) -> tuple:
-    """What changes the ordered (depth + blend + write) code; constants are not in it.
+    """What changes the ordered (stencil + depth + blend / logic op + write) code; constants
+    are not in it.
 
-    ``(color format, depth func or None, depth write, blend key or None, color mask)`` where
-    the blend key is ``(equation, src_rgb, dst_rgb, src_alpha, dst_alpha)`` and the factors
-    are dropped (None) for MIN / MAX, which ignore them; it is None for a "float_nv" buffer
-    (NV_float_buffer does not blend). A missing alpha component masks
-    alpha writes; a missing depth buffer means no depth work.
+    ``(color format, depth func or None, depth write, blend key or None, color mask,
+    stencil key or None, logic op or None)`` where the blend key is
+    ``(equation, src_rgb, dst_rgb, src_alpha, dst_alpha)`` and the factors are dropped (None)
+    for MIN / MAX, which ignore them; it is None for a "float_nv" buffer (NV_float_buffer does
+    not blend). A missing alpha component masks alpha writes; a missing depth buffer means no
+    depth work. The stencil key is ``(func, sfail, dpfail, dppass)`` (actions KEEP when
+    StencilMask has no bit of the buffer); None when the test is disabled or there is no
+    stencil buffer (section 4.1.5: the test then passes and nothing is modified). The logic
+    op is None unless COLOR_LOGIC_OP is enabled on an rgba8 buffer with some channel written;
+    COPY is None too (it writes the source color, as no logic op does). When it is set the
+    blend key is None (section 4.1.10: the logic op replaces blending).
     """
     depth_on = state.depth.enabled and fb.depth is not None
     depth_func = state.depth.func if depth_on else None
@@ -106,7 +124,54 @@ def state_key(fb: Framebuffer, state: FragmentOpsState) -> tuple:
             blend = (b.equation, None, None, None, None)
         else:
             blend = (b.equation, b.src_rgb, b.dst_rgb, b.src_alpha, b.dst_alpha)
-    return (fb.format, depth_func, depth_write, blend, mask)
+    lo = state.logic_op
+    logic = None
+    # Logic ops apply to fixed-point color buffers only (section 4.1.10); the float buffers
+    # ignore COLOR_LOGIC_OP and blend as usual (the rule later GL versions write down).
+    if lo.enabled and fb.format == "rgba8" and any(mask):
+        blend = None
+        logic = None if lo.op == gl.COPY else lo.op
+    st = state.stencil
+    stencil = None
+    if st.enabled and fb.stencil is not None:
+        if int(st.writemask) & fb.stencil_max:
+            stencil = (st.func, st.fail, st.zfail, st.zpass)
+        else:
+            stencil = (st.func, gl.KEEP, gl.KEEP, gl.KEEP)
+    return (fb.format, depth_func, depth_write, blend, mask, stencil, logic)
+
+
+#: Table 4.2 as source text over the integer source s and destination d (the low 8 bits of
+#: the result are stored); evaluated by both executors.
+LOGIC_OP_SOURCE = {
+    gl.CLEAR: "0 * s", gl.AND: "s & d", gl.AND_REVERSE: "s & ~d", gl.COPY: "s",
+    gl.AND_INVERTED: "~s & d", gl.NOOP: "d", gl.XOR: "s ^ d", gl.OR: "s | d",
+    gl.NOR: "~(s | d)", gl.EQUIV: "~(s ^ d)", gl.INVERT: "~d", gl.OR_REVERSE: "s | ~d",
+    gl.COPY_INVERTED: "~s", gl.OR_INVERTED: "~s | d", gl.NAND: "~(s & d)",
+    gl.SET: "0 * s + 255",
+}
+
+#: StencilOp actions (section 4.1.5, EXT_stencil_wrap) as source text over the stored value
+#: s, the clamped reference ref and the largest value smax = 2^s - 1 (integers).
+STENCIL_OP_SOURCE = {
+    gl.ZERO: "0 * s", gl.REPLACE: "0 * s + ref", gl.INCR: "minimum(s + 1, smax)",
+    gl.DECR: "maximum(s - 1, 0)", gl.INVERT: "~s & smax", gl.INCR_WRAP: "(s + 1) & smax",
+    gl.DECR_WRAP: "(s - 1) & smax",
+}
+
+
+def _eval_np(expr: str, **env):
+    return eval(expr, {"minimum": np.minimum, "maximum": np.maximum}, env)  # noqa: S307
+
+
+def _stencil_write_np(op: int, sbuf, p, s, ref, wm, smax) -> int:
+    """Apply StencilOp action ``op`` at pixels ``p`` (stored values ``s``, int64) under the
+    write mask; returns the number of buffer updates."""
+    if op == gl.KEEP or p.shape[0] == 0:
+        return 0
+    v = _eval_np(STENCIL_OP_SOURCE[op], s=s, ref=ref, smax=smax)
+    sbuf[p] = ((s & (smax & ~wm)) | (v & wm)).astype(np.uint8)
+    return int(p.shape[0])
 
 
 # ---------------------------------------------------------------------------- blend factors
@@ -173,21 +238,23 @@ def _store_np(fmt: str, v: np.ndarray) -> np.ndarray:
     return v
 
 
-def _ordered_numpy(key, pix, zq, src, cbuf, dbuf, cc):
+def _ordered_numpy(key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp):
     """Layered NumPy executor of the ordered stage. Returns (killed_depth, depth_writes,
-    passed). ``cbuf`` is (npix, 4), ``dbuf`` (npix,) — views into the framebuffer."""
-    fmt, depth_func, depth_write, blend, mask = key
+    passed, killed_stencil, stencil_writes). ``cbuf`` is (npix, 4), ``dbuf`` and ``sbuf``
+    (npix,) — views into the framebuffer; ``sp`` = (ref, value mask, write mask, smax)."""
+    fmt, depth_func, depth_write, blend, mask, stencil, logic = key
     n = pix.shape[0]
     if n == 0:
-        return 0, 0, 0
+        return 0, 0, 0, 0, 0
     chans = [c for c in range(4) if mask[c]]
-    if depth_func is None and blend is None:
+    ref, vm, wm, smax = (int(v) for v in sp)
+    if depth_func is None and blend is None and stencil is None and logic is None:
         # No fragment reads the buffers: the last fragment of each pixel wins.
         _, first_rev = np.unique(pix[::-1], return_index=True)
         last = n - 1 - first_rev
         for c in chans:
             cbuf[pix[last], c] = src[last, c]
-        return 0, 0, n
+        return 0, 0, n, 0, 0
     order = np.argsort(pix, kind="stable")
     sp = pix[order]
     starts = np.empty(n, bool)
@@ -199,19 +266,39 @@ def _ordered_numpy(key, pix, zq, src, cbuf, dbuf, cc):
     rank[order] = rank_sorted
     layer_order = np.argsort(rank, kind="stable")
     bounds = np.concatenate(([0], np.cumsum(np.bincount(rank))))
-    killed = dwrites = passed = 0
+    killed = dwrites = passed = skilled = swrites = 0
     for r in range(bounds.shape[0] - 1):
         idx = layer_order[bounds[r]:bounds[r + 1]]
         p = pix[idx]
+        if stencil is not None:
+            sfunc, sfail, zfail, zpass = stencil
+            sv = sbuf[p].astype(np.int64)
+            ok = _compare(sfunc, np.full(p.shape[0], ref & vm, np.int64), sv & vm)
+            bad = ~ok
+            skilled += int(np.count_nonzero(bad))
+            swrites += _stencil_write_np(sfail, sbuf, p[bad], sv[bad], ref, wm, smax)
+            idx, p, sv = idx[ok], p[ok], sv[ok]
         if depth_func is not None:
             ok = _compare(depth_func, zq[idx], dbuf[p])
             killed += int(idx.shape[0] - np.count_nonzero(ok))
+            if stencil is not None:
+                bad = ~ok
+                swrites += _stencil_write_np(zfail, sbuf, p[bad], sv[bad], ref, wm, smax)
+                sv = sv[ok]
             idx, p = idx[ok], p[ok]
             if depth_write:
                 dbuf[p] = zq[idx]
                 dwrites += int(idx.shape[0])
+        if stencil is not None:
+            swrites += _stencil_write_np(zpass, sbuf, p, sv, ref, wm, smax)
         passed += int(idx.shape[0])
         if idx.shape[0] == 0 or not chans:
+            continue
+        if logic is not None:
+            expr = LOGIC_OP_SOURCE[logic]
+            for c in chans:
+                v = _eval_np(expr, s=src[idx, c].astype(np.int64), d=cbuf[p, c].astype(np.int64))
+                cbuf[p, c] = (v & 255).astype(np.uint8)
             continue
         if blend is None:
             for c in chans:
@@ -225,7 +312,7 @@ def _ordered_numpy(key, pix, zq, src, cbuf, dbuf, cc):
             d = cbuf[p]
         for c in chans:
             cbuf[p, c] = _store_np(fmt, _blend_np(blend, c, s, d, cc))
-    return killed, dwrites, passed
+    return killed, dwrites, passed, skilled, swrites
 
 
 # ---------------------------------------------------------------------------- Numba kernels
@@ -261,24 +348,51 @@ def _term_src(color: str, factor: str | None) -> str:
     return f"({color} * {factor})"
 
 
+def _stencil_write_src(op: int, indent: str) -> list[str]:
+    if op == gl.KEEP:
+        return []
+    return [f"{indent}sbuf[p] = np.uint8((s & nwm) | (({STENCIL_OP_SOURCE[op]}) & wm))",
+            f"{indent}swrites += 1"]
+
+
 def _kernel_source(key) -> str:
-    fmt, depth_func, depth_write, blend, mask = key
+    fmt, depth_func, depth_write, blend, mask, stencil, logic = key
     chans = [c for c in range(4) if mask[c]]
-    L = ["def ordered_kernel(pix, zq, src, cbuf, dbuf, cc, lut, counts):",
-         "    killed = 0", "    dwrites = 0", "    passed = 0"]
+    L = ["def ordered_kernel(pix, zq, src, cbuf, dbuf, cc, lut, sbuf, sp, counts):",
+         "    killed = 0", "    dwrites = 0", "    passed = 0", "    skilled = 0",
+         "    swrites = 0"]
     if blend is not None:
         L += [f"    c{c} = cc[{c}]" for c in range(4)]
+    if stencil is not None:
+        sfunc, sfail, zfail, zpass = stencil
+        L += ["    ref = sp[0]", "    vm = sp[1]", "    wm = sp[2]", "    smax = sp[3]",
+              "    nwm = smax & ~wm", "    rv = ref & vm"]
     L += ["    for i in range(pix.shape[0]):", "        p = pix[i]"]
+    if stencil is not None:
+        L += ["        s = np.int64(sbuf[p])"]
+        fail_src = ["            skilled += 1"] + _stencil_write_src(sfail, " " * 12) + \
+            ["            continue"]
+        if sfunc == gl.NEVER:
+            L += [line[4:] for line in fail_src]
+        elif sfunc != gl.ALWAYS:
+            L += [f"        if not (rv {_CMP_SRC[sfunc]} (s & vm)):"] + fail_src
     if depth_func is not None:
+        zfail_src = (_stencil_write_src(zfail, " " * 12) if stencil is not None else []) + \
+            ["            killed += 1", "            continue"]
         if depth_func == gl.NEVER:
-            L += ["        killed += 1", "        continue"]
+            L += [line[4:] for line in zfail_src]
         elif depth_func != gl.ALWAYS:
-            L += [f"        if not (zq[i] {_CMP_SRC[depth_func]} dbuf[p]):",
-                  "            killed += 1", "            continue"]
+            L += [f"        if not (zq[i] {_CMP_SRC[depth_func]} dbuf[p]):"] + zfail_src
         if depth_write:
             L += ["        dbuf[p] = zq[i]", "        dwrites += 1"]
+    if stencil is not None:
+        L += _stencil_write_src(zpass, " " * 8)
     L += ["        passed += 1"]
-    if chans and blend is None:
+    if chans and logic is not None:
+        for c in chans:
+            L += [f"        s = np.int64(src[i, {c}])", f"        d = np.int64(cbuf[p, {c}])",
+                  f"        cbuf[p, {c}] = np.uint8(({LOGIC_OP_SOURCE[logic]}) & 255)"]
+    elif chans and blend is None:
         L += [f"        cbuf[p, {c}] = src[i, {c}]" for c in chans]
     elif chans:
         load = (lambda a, c: f"lut[{a}[{'i' if a == 'src' else 'p'}, {c}]]") if fmt == "rgba8" \
@@ -300,7 +414,8 @@ def _kernel_source(key) -> str:
                         gl.FUNC_REVERSE_SUBTRACT: f"{td} - {ts}"}[eq]
             L += [f"        r{c} = {expr}"]
         L += [f"        cbuf[p, {c}] = {store}(r{c})" for c in chans]
-    L += ["    counts[0] += killed", "    counts[1] += dwrites", "    counts[2] += passed"]
+    L += ["    counts[0] += killed", "    counts[1] += dwrites", "    counts[2] += passed",
+          "    counts[3] += skilled", "    counts[4] += swrites"]
     return "\n".join(L) + "\n"
 
 
@@ -336,7 +451,8 @@ def _get_kernel(key):
         return k
     numba, c01, q8 = _helpers()
     src = _kernel_source(key)
-    ns = {"np": np, "ONE": _ONE, "ZERO": _ZERO, "c01": c01, "q8": q8, "min": min, "max": max}
+    ns = {"np": np, "ONE": _ONE, "ZERO": _ZERO, "c01": c01, "q8": q8, "min": min, "max": max,
+          "minimum": min, "maximum": max}
     exec(compile(src, f"<fragment_ops kernel {key!r}>", "exec"), ns)
     k = numba.njit(fastmath=False, cache=False, nogil=True)(ns["ordered_kernel"])
     k.source = src  # kept for inspection / debugging
@@ -344,11 +460,11 @@ def _get_kernel(key):
     return k
 
 
-def _ordered_numba(key, pix, zq, src, cbuf, dbuf, cc):
+def _ordered_numba(key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp):
     kern = _get_kernel(key)
-    counts = np.zeros(3, np.int64)
-    kern(pix, zq, np.ascontiguousarray(src), cbuf, dbuf, cc, UNORM8_TO_FLOAT, counts)
-    return int(counts[0]), int(counts[1]), int(counts[2])
+    counts = np.zeros(5, np.int64)
+    kern(pix, zq, np.ascontiguousarray(src), cbuf, dbuf, cc, UNORM8_TO_FLOAT, sbuf, sp, counts)
+    return tuple(int(v) for v in counts)
 
 
 # ---------------------------------------------------------------------------- entry point
@@ -419,7 +535,7 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
         idx, src = idx[ok], src[ok]
 
     key = state_key(fb, state)
-    _, depth_func, _, blend, mask = key
+    _, depth_func, _, blend, mask, stencil, logic = key
     pix = y[idx] * fb.width + x[idx]
     if depth_func is not None:
         zq = fb.encode_depth(np.asarray(frags.z, np.float32)[idx])
@@ -429,12 +545,24 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
         dbuf = np.zeros(1, np.uint32)
     cbuf = fb.color.reshape(-1, 4)
     cc = np.asarray([min(max(float(v), 0.0), 1.0) for v in state.blend.color], np.float32)
+    if stencil is not None:
+        st = state.stencil
+        smax = fb.stencil_max
+        # Section 4.1.5: ref is clamped to [0, 2^s - 1]; the masks act on the low s bits.
+        sp = np.asarray([min(max(int(st.ref), 0), smax), int(st.value_mask) & smax,
+                         int(st.writemask) & smax, smax], np.int64)
+        sbuf = fb.stencil.reshape(-1)
+    else:
+        sp = np.zeros(4, np.int64)
+        sbuf = np.zeros(1, np.uint8)
     run = _ordered_numba if backend == "numba" else _ordered_numpy
-    killed, dwrites, passed = run(key, pix, zq, src, cbuf, dbuf, cc)
+    killed, dwrites, passed, skilled, swrites = run(key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp)
     cnt.killed_depth = killed
     cnt.depth_writes = dwrites
     cnt.passed = passed
+    cnt.killed_stencil = skilled
+    cnt.stencil_writes = swrites
     if any(mask):
         cnt.color_writes = passed
-        cnt.blended = passed if blend is not None else 0
+        cnt.blended = passed if (blend is not None or logic is not None) else 0
     return cnt

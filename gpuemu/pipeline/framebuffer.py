@@ -1,4 +1,5 @@
-"""The framebuffer: one color buffer and an optional fixed-point depth buffer (GL 1.4 chapter 4).
+"""The framebuffer: color buffers, an optional fixed-point depth buffer and an optional stencil
+buffer (GL 1.4 chapter 4).
 
 Storage is row-major with row 0 the bottom row (y = 0), like window coordinates; pixel
 ``(x, y)`` has the flat index ``y * width + x``.
@@ -20,6 +21,9 @@ Storage is row-major with row 0 the bottom row (y = 0), like window coordinates;
 * depth: unsigned integers of ``depth_bits`` bits (1..32); a window z in [0, 1] is stored as
   ``round(z * (2**depth_bits - 1))`` (section 2.10.1) and compared at that precision
   (FAITHFULNESS 85).
+* stencil: unsigned integers of ``stencil_bits`` bits (1..8, 8 like the GeForce3/4's
+  depth-stencil format D24S8), uint8 storage; Clear(STENCIL_BUFFER_BIT) writes the clear value
+  under StencilMask (section 4.2.3), ReadPixels(STENCIL_INDEX) reads it back.
 """
 from __future__ import annotations
 
@@ -96,6 +100,11 @@ class Framebuffer:
         as 1 (section 4.1.7) and alpha writes are dropped.
     aux_buffers : int
         Number of auxiliary color buffers (0 .. MAX_AUX_BUFFERS).
+    stencil : bool
+        Whether there is a stencil buffer. Without one the stencil test always passes and
+        nothing is modified (section 4.1.5).
+    stencil_bits : int
+        Stencil precision s, 1..8 (8).
 
     Attributes
     ----------
@@ -107,14 +116,18 @@ class Framebuffer:
     draw_buffer, read_buffer : str or None
         Names of the selected buffers (None: DrawBuffer(NONE), color writes go nowhere).
     depth : ndarray (height, width) uint32 or None
+    stencil : ndarray (height, width) uint8 or None
+        Values 0 .. 2^stencil_bits - 1.
 
-    The initial contents are undefined in GL; here they are color 0 and the maximum depth.
+    The initial contents are undefined in GL; here they are color 0, the maximum depth and
+    stencil 0.
     """
 
     FORMATS = ("rgba8", "float32", "float_nv")
 
     def __init__(self, width: int, height: int, color: str = "rgba8", depth: bool = True,
-                 depth_bits: int = 24, alpha: bool = True, aux_buffers: int = 0):
+                 depth_bits: int = 24, alpha: bool = True, aux_buffers: int = 0,
+                 stencil: bool = False, stencil_bits: int = 8):
         if int(width) < 1 or int(height) < 1:
             raise ValueError(f"Framebuffer: size must be at least 1x1, got {width}x{height}")
         if color not in self.FORMATS:
@@ -125,6 +138,8 @@ class Framebuffer:
                              f"got {aux_buffers}")
         if not 1 <= int(depth_bits) <= 32:
             raise ValueError(f"Framebuffer: depth_bits must be in 1..32, got {depth_bits}")
+        if not 1 <= int(stencil_bits) <= 8:
+            raise ValueError(f"Framebuffer: stencil_bits must be in 1..8, got {stencil_bits}")
         self.width = int(width)
         self.height = int(height)
         self.format = color
@@ -144,6 +159,11 @@ class Framebuffer:
         self.color = self.buffers[FRONT]
         self.depth = (np.full((self.height, self.width), self.depth_max, dtype=np.uint32)
                       if depth else None)
+        self.stencil_bits = int(stencil_bits) if stencil else 0
+        #: 2^s - 1: the largest stencil value (0 without a stencil buffer).
+        self.stencil_max = (1 << self.stencil_bits) - 1
+        self.stencil = (np.zeros((self.height, self.width), dtype=np.uint8) if stencil
+                        else None)
 
     @property
     def is_float(self) -> bool:
@@ -202,17 +222,21 @@ class Framebuffer:
     # ------------------------------------------------------------------ Clear
     def clear(self, color: bool = True, depth: bool = True, clear: ClearState | None = None,
               color_mask=(True, True, True, True), depth_mask: bool = True,
-              scissor: ScissorState | None = None) -> None:
-        """Clear(COLOR_BUFFER_BIT | DEPTH_BUFFER_BIT) (section 4.2.3).
+              scissor: ScissorState | None = None, stencil: bool = False,
+              stencil_mask: int = 0xFFFFFFFF) -> None:
+        """Clear(COLOR_BUFFER_BIT | DEPTH_BUFFER_BIT | STENCIL_BUFFER_BIT) (section 4.2.3).
 
-        The scissor test and the write masks (ColorMask, DepthMask) apply; dithering is off.
+        The scissor test and the write masks (ColorMask, DepthMask, StencilMask) apply;
+        dithering is off.
 
         Parameters
         ----------
-        color, depth : bool
-            Which buffers the mask names.
+        color, depth, stencil : bool
+            Which buffers the mask names (a buffer that does not exist is left alone).
         clear : ClearState
-            ClearColor / ClearDepth values (initial (0, 0, 0, 0) and 1).
+            ClearColor / ClearDepth / ClearStencil values (initial (0, 0, 0, 0), 1 and 0).
+        stencil_mask : int
+            StencilMask: only its set bits (of the low stencil_bits) are written.
         """
         clear = clear if clear is not None else ClearState()
         ys, xs = self._scissor_slices(scissor)
@@ -226,6 +250,14 @@ class Framebuffer:
                     self.color[ys, xs, ch] = value[ch]
         if depth and depth_mask and self.depth is not None:
             self.depth[ys, xs] = self.encode_depth(np.float32(clear.depth))
+        if stencil and self.stencil is not None:
+            # ClearStencil: the value is masked to s bits (section 4.2.3); the write mask
+            # keeps the bits it does not name.
+            value = int(clear.stencil) & self.stencil_max
+            wm = int(stencil_mask) & self.stencil_max
+            if wm:
+                old = self.stencil[ys, xs]
+                self.stencil[ys, xs] = (old & np.uint8(~wm & 0xFF)) | np.uint8(value & wm)
 
     def _scissor_slices(self, scissor: ScissorState | None):
         if scissor is None or not scissor.enabled or scissor.box is None:
@@ -264,6 +296,14 @@ class Framebuffer:
         block = self.depth[ys, xs]
         return block.copy() if raw else block.astype(np.float64) / float(self.depth_max)
 
+    def read_stencil(self, x: int = 0, y: int = 0, width: int | None = None,
+                     height: int | None = None) -> np.ndarray:
+        """ReadPixels(STENCIL_INDEX): (h, w) uint8 stencil values, row 0 the bottom row."""
+        if self.stencil is None:
+            raise ValueError("read_stencil: this framebuffer has no stencil buffer")
+        ys, xs = self._region(x, y, width, height)
+        return self.stencil[ys, xs].copy()
+
     def image(self, dtype="float32") -> np.ndarray:
         """The whole color buffer as an image, (height, width, 4), row 0 the TOP row."""
         return np.ascontiguousarray(self.read_pixels(dtype=dtype)[::-1])
@@ -278,4 +318,6 @@ class Framebuffer:
 
     def __repr__(self) -> str:
         d = f"depth{self.depth_bits}" if self.depth is not None else "no depth"
+        if self.stencil is not None:
+            d += f", stencil{self.stencil_bits}"
         return f"Framebuffer({self.width}x{self.height}, {self.format}, {d})"

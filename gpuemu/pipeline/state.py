@@ -28,6 +28,11 @@ __all__ = [
     "DepthTestState",
     "BlendState",
     "ClearState",
+    "StencilState",
+    "LogicOpState",
+    "PolygonOffsetState",
+    "STENCIL_OPS",
+    "LOGIC_OPS",
     "FragmentOpsState",
     "TexUnitState",
     "FogState",
@@ -48,6 +53,15 @@ BLEND_FACTORS = (
 
 #: BlendEquation modes (GL 1.4 imaging subset / EXT_blend_minmax / EXT_blend_subtract).
 BLEND_EQUATIONS = (gl.FUNC_ADD, gl.FUNC_SUBTRACT, gl.FUNC_REVERSE_SUBTRACT, gl.MIN, gl.MAX)
+
+#: StencilOp actions (section 4.1.5) plus INCR_WRAP / DECR_WRAP of EXT_stencil_wrap.
+STENCIL_OPS = (gl.KEEP, gl.ZERO, gl.REPLACE, gl.INCR, gl.DECR, gl.INVERT, gl.INCR_WRAP,
+               gl.DECR_WRAP)
+
+#: The sixteen LogicOp operations of Table 4.2, in the order of their enumerant values.
+LOGIC_OPS = (gl.CLEAR, gl.AND, gl.AND_REVERSE, gl.COPY, gl.AND_INVERTED, gl.NOOP, gl.XOR, gl.OR,
+             gl.NOR, gl.EQUIV, gl.INVERT, gl.OR_REVERSE, gl.COPY_INVERTED, gl.OR_INVERTED,
+             gl.NAND, gl.SET)
 
 #: NONE is NV_texture_shader's pass-through texture function.
 TEXENV_MODES = (gl.REPLACE, gl.MODULATE, gl.DECAL, gl.BLEND, gl.ADD, gl.COMBINE, gl.NONE)
@@ -178,11 +192,79 @@ class BlendState:
 
 
 @dataclass
+class StencilState:
+    """Stencil test (section 4.1.5) and StencilMask (section 4.2.2).
+
+    Initially disabled, func ALWAYS, ref 0, value mask and write mask all ones, and the three
+    actions KEEP. ``ref`` is stored as given; it is clamped to [0, 2^s - 1] and the masks are
+    limited to the low s bits where the buffer's s is known (in the per-fragment operations).
+    ``fail`` is sfail (the stencil test fails), ``zfail`` dpfail (the stencil test passes and
+    the depth test fails), ``zpass`` dppass (both pass, or the depth test is disabled or there
+    is no depth buffer).
+    """
+
+    enabled: bool = False
+    func: int = gl.ALWAYS
+    ref: int = 0
+    value_mask: int = 0xFFFFFFFF
+    fail: int = gl.KEEP
+    zfail: int = gl.KEEP
+    zpass: int = gl.KEEP
+    writemask: int = 0xFFFFFFFF
+
+    def set_func(self, func: int, ref: int, mask: int) -> None:
+        """StencilFunc(func, ref, mask)."""
+        _check(func, COMPARE_FUNCS, "StencilFunc")
+        self.func, self.ref, self.value_mask = func, int(ref), int(mask) & 0xFFFFFFFF
+
+    def set_op(self, fail: int, zfail: int, zpass: int) -> None:
+        """StencilOp(sfail, dpfail, dppass)."""
+        for v, what in ((fail, "sfail"), (zfail, "dpfail"), (zpass, "dppass")):
+            _check(v, STENCIL_OPS, f"StencilOp {what}")
+        self.fail, self.zfail, self.zpass = fail, zfail, zpass
+
+    def validate(self) -> None:
+        _check(self.func, COMPARE_FUNCS, "StencilFunc")
+        for v, what in ((self.fail, "sfail"), (self.zfail, "dpfail"), (self.zpass, "dppass")):
+            _check(v, STENCIL_OPS, f"StencilOp {what}")
+
+
+@dataclass
+class LogicOpState:
+    """Logical operation on color buffers (section 4.1.10): COLOR_LOGIC_OP initially disabled,
+    LOGIC_OP_MODE COPY. When enabled on a fixed-point (rgba8) buffer it replaces blending."""
+
+    enabled: bool = False
+    op: int = gl.COPY
+
+    def validate(self) -> None:
+        _check(self.op, LOGIC_OPS, "LogicOp")
+
+
+@dataclass
+class PolygonOffsetState:
+    """Depth offset (section 3.5.5): PolygonOffset(factor, units) initially (0, 0); the
+    POLYGON_OFFSET_FILL / _LINE / _POINT enables initially off."""
+
+    factor: float = 0.0
+    units: float = 0.0
+    fill: bool = False
+    line: bool = False
+    point: bool = False
+
+    def enabled_for(self, mode: int) -> bool:
+        """Whether o applies to a polygon rasterized in PolygonMode ``mode``."""
+        return {gl.FILL: self.fill, gl.LINE: self.line, gl.POINT: self.point}[mode]
+
+
+@dataclass
 class ClearState:
-    """ClearColor / ClearDepth values (section 4.2.3): initially (0, 0, 0, 0) and 1."""
+    """ClearColor / ClearDepth / ClearStencil values (section 4.2.3): initially (0, 0, 0, 0),
+    1 and 0."""
 
     color: tuple[float, float, float, float] = (0.0, 0.0, 0.0, 0.0)
     depth: float = 1.0
+    stencil: int = 0
     #: The values as given, for NV_float_buffer color buffers, which clear unclamped.
     unclamped_color: tuple[float, float, float, float] | None = None
 
@@ -209,10 +291,14 @@ class FragmentOpsState:
     color_mask: tuple[bool, bool, bool, bool] = (True, True, True, True)
     dither: bool = True
     clear: ClearState = field(default_factory=ClearState)
+    stencil: StencilState = field(default_factory=StencilState)
+    logic_op: LogicOpState = field(default_factory=LogicOpState)
 
     def validate(self) -> None:
         self.scissor.validate()
         self.alpha_test.validate()
+        self.stencil.validate()
+        self.logic_op.validate()
         self.depth.validate()
         self.blend.validate()
         if len(tuple(self.color_mask)) != 4:
