@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._kernel_cache import jit, jit_generated
 from . import ir, ops
 
 __all__ = ["generate_pass_source", "compile_pass", "run_pass_compiled", "cache_info"]
@@ -25,9 +26,8 @@ _FNS = ("arg_comp", "arg_bias", "arg_2x", "arg_neg", "op_mov", "op_add", "op_sub
 
 def _namespace() -> dict:
     if not _NB:
-        import numba
         for name in _FNS:
-            _NB[name] = numba.njit(fastmath=False)(getattr(ops, name))
+            _NB[name] = jit(fastmath=False)(getattr(ops, name))
         _NB["F0"], _NB["F1"] = ops.F0, ops.F1
         for mod, s in ir.DST_SCALE.items():
             _NB["S_" + mod] = np.float32(s)
@@ -231,15 +231,14 @@ def compile_program(prog: ir.Program, plans, hardware: bool, cnd0: str, texcoord
     src = generate_program_source(prog, plans, hardware, cnd0, texcoord_sets, units)
     fn = _CACHE.get(src)
     if fn is None:
-        import numba
         from ..texture import kernels
         ns = dict(_namespace())
         ns["sample"] = kernels.sample
         ns["np"] = np
         ns["NAN"] = np.float32(np.nan)
-        exec(compile(src, "<afs program kernel>", "exec"), ns)
         # error_model="numpy": a division by a zero coordinate gives Inf/NaN as in NumPy
-        fn = numba.njit(fastmath=False, error_model="numpy")(ns["kernel"])
+        fn = jit_generated(src, "kernel", ns, "afs", "<afs program kernel>", fastmath=False,
+                           error_model="numpy")
         _CACHE[src] = fn
     return fn
 
@@ -249,10 +248,7 @@ def compile_pass(p: ir.Pass, plan, hardware: bool, cnd0: str):
     src = generate_pass_source(p, plan, hardware, cnd0)
     fn = _CACHE.get(src)
     if fn is None:
-        import numba
-        ns = dict(_namespace())
-        exec(compile(src, "<afs kernel>", "exec"), ns)
-        fn = numba.njit(fastmath=False)(ns["kernel"])
+        fn = jit_generated(src, "kernel", _namespace(), "afs", "<afs kernel>", fastmath=False)
         _CACHE[src] = fn
     return fn
 

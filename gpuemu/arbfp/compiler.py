@@ -18,7 +18,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .._kernel_cache import KernelCache
+from .._kernel_cache import KernelCache, jit_generated
 from ..texture import kernels as texkernels
 from . import ir, ops
 from .interpreter import source_components
@@ -302,9 +302,9 @@ def compile_program(program: ir.Program, inline_textures: bool = False) -> Compi
 
 def _build(program: ir.Program, inline_textures: bool) -> CompiledKernel:
     source, units = generate_source(program, inline_textures)
-    namespace = dict(_NAMESPACE)
-    exec(compile(source, f"<arbfp kernel {program.source}>", "exec"), namespace)
-    func = numba.njit(fastmath=False, error_model="numpy", nogil=True)(namespace["fp_kernel"])
+    func = jit_generated(source, "fp_kernel", _NAMESPACE, "arbfp",
+                         f"<arbfp kernel {program.source}>", fastmath=False,
+                         error_model="numpy", nogil=True)
     return CompiledKernel(source, units, func)
 
 

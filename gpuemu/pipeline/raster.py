@@ -19,8 +19,9 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
 import numpy as np
+
+from .._kernel_cache import jit
 
 __all__ = [
     "DEFAULT_SUBPIXEL_BITS",
@@ -119,7 +120,7 @@ def _bbox(X, Y, bounds, half, one, bits):
     return i0, i1, j0, j1
 
 
-@numba.njit(cache=False, fastmath=False, nogil=True)
+@jit(fastmath=False, nogil=True)
 def _count_kernel(X, Y, ex, ey, bias, area, i0, i1, j0, j1, one, half, counts):
     for t in range(X.shape[0]):
         if area[t] == 0:
@@ -139,7 +140,7 @@ def _count_kernel(X, Y, ex, ey, bias, area, i0, i1, j0, j1, one, half, counts):
         counts[t] = c
 
 
-@numba.njit(cache=False, fastmath=False, nogil=True)
+@jit(fastmath=False, nogil=True)
 def _fill_kernel(X, Y, ex, ey, bias, area, i0, i1, j0, j1, one, half, offsets,
                  ox, oy, otri, obary):
     for t in range(X.shape[0]):
@@ -261,7 +262,7 @@ def rasterize(xw: np.ndarray, yw: np.ndarray, width: int, height: int, *,
     return RasterResult(ox, oy, otri, obary, dbdx, dbdy)
 
 
-@numba.njit(cache=False, fastmath=False, nogil=True)
+@jit(fastmath=False, nogil=True)
 def _weights_kernel(bary, tri, inv_w, out):
     for n in range(bary.shape[0]):
         t = tri[n]
@@ -274,7 +275,7 @@ def _weights_kernel(bary, tri, inv_w, out):
         out[n, 2] = w2 / s
 
 
-@numba.njit(cache=False, fastmath=False, nogil=True)
+@jit(fastmath=False, nogil=True)
 def _weighted_kernel(p, tri, values, out):
     for n in range(p.shape[0]):
         t = tri[n]
@@ -384,7 +385,7 @@ def interpolate_depth(bary: np.ndarray, tri: np.ndarray, zw: np.ndarray) -> np.n
     return np.clip(z, 0.0, 1.0).astype(np.float32)
 
 
-@numba.njit(cache=False, fastmath=False, nogil=True)
+@jit(fastmath=False, nogil=True)
 def _rho_kernel(bary, tri, wq, ct, dbdx, dbdy, scale, out):
     dims = ct.shape[2]
     for n in range(bary.shape[0]):

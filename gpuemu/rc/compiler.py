@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._kernel_cache import jit, jit_generated
 from . import ir, ops
 from .plan import input_channels, make_plan
 
@@ -23,13 +24,12 @@ _NB_OPS: dict = {}
 
 def _nb_namespace() -> dict:
     if not _NB_OPS:
-        import numba
         for name, fn in ops.MAPPING_FUNCTIONS.items():
-            _NB_OPS["m_" + name] = numba.njit(fastmath=False)(fn)
+            _NB_OPS["m_" + name] = jit(fastmath=False)(fn)
         for name in ("output_clamp", "mux_select_scalar", "final_rgb", "quantize9_scalar",
                      "load_clamp"):
-            _NB_OPS[name] = numba.njit(fastmath=False)(getattr(ops, name))
-        _NB_OPS["color_sum_s"] = numba.njit(fastmath=False)(ops.color_sum)
+            _NB_OPS[name] = jit(fastmath=False)(getattr(ops, name))
+        _NB_OPS["color_sum_s"] = jit(fastmath=False)(ops.color_sum)
         _NB_OPS["np"] = np
         _NB_OPS["F0"] = ops.F0
         _NB_OPS["F1"] = ops.F1
@@ -189,11 +189,9 @@ def compile_kernel(prog: ir.Program, hardware: bool, present: tuple = ()):
     key = (src, tuple(sorted((k, float(v)) for k, v in consts.items())))
     fn = _CACHE.get(key)
     if fn is None:
-        import numba
         ns = dict(_nb_namespace())
         ns.update(consts)
-        exec(compile(src, "<rc kernel>", "exec"), ns)
-        fn = numba.njit(fastmath=False, cache=False)(ns["kernel"])
+        fn = jit_generated(src, "kernel", ns, "rc", "<rc kernel>", fastmath=False)
         _CACHE[key] = fn
     return fn
 

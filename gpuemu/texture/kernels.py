@@ -21,6 +21,8 @@ import math
 import numba
 import numpy as np
 
+from .._kernel_cache import jit
+
 from .packed import (
     FILTER_LINEAR, FILTER_LINEAR_MIPMAP_LINEAR, FILTER_LINEAR_MIPMAP_NEAREST, FILTER_NEAREST,
     FILTER_NEAREST_MIPMAP_NEAREST, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE,
@@ -36,7 +38,9 @@ F2 = np.float32(2.0)
 
 # error_model="numpy": a zero-length cube direction divides 0 by 0 to NaN, as in NumPy,
 # instead of raising ZeroDivisionError.
-_jit = numba.njit(fastmath=False, cache=False, nogil=True, error_model="numpy")
+# jit: numba.njit plus gpuemu's disk cache (gpuemu._kernel_cache), so that a new kernel that
+# calls sample() loads sample's machine code instead of compiling it again (about 2 s).
+_jit = jit(fastmath=False, nogil=True, error_model="numpy")
 
 
 @_jit

@@ -14,16 +14,16 @@ interpreter applies to arrays: both executors give bit-identical float32 results
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
+from .._kernel_cache import jit, jit_generated
 from . import ir, ops
 from .plan import CONVENTIONAL
 
 __all__ = ["compile_plan", "kernel_source", "cache_info"]
 
-_JIT = dict(fastmath=False, error_model="numpy", nogil=True, cache=False)
-_OPS = {name: numba.njit(**_JIT)(getattr(ops, name)) for name in (
+_JIT = dict(fastmath=False, error_model="numpy", nogil=True)
+_OPS = {name: jit(**_JIT)(getattr(ops, name)) for name in (
     "clamp01", "project", "dot3", "expand_normal", "signed_hilo_z", "offset_coord",
     "offset_scale_factor", "reflect", "depth_replace", "depth_in_range", "cull_less",
     "cull_gequal")}
@@ -185,8 +185,7 @@ def compile_plan(plans):
     # loses; measured 2026-12-13, docs/cell_projection.md "Benchmark".
     env = dict(_OPS, np=np, F0=ops.F0, F1=ops.F1, FNAN=np.float32(np.nan),
                sample=kernels.sample)
-    exec(compile(src, f"<ts kernel {len(_CACHE)}>", "exec"), env)
-    kern = numba.njit(**_JIT)(env["ts_kernel"])
+    kern = jit_generated(src, "ts_kernel", env, "ts", f"<ts kernel {len(_CACHE)}>", **_JIT)
     _CACHE[key] = (kern, fetch_units, src)
     return _CACHE[key]
 

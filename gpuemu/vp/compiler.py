@@ -18,7 +18,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .._kernel_cache import KernelCache
+from .._kernel_cache import KernelCache, jit_generated
 from . import ir, ops
 from .interpreter import liveness, source_components
 
@@ -276,10 +276,9 @@ def compile_program(program: ir.Program, consumed_outputs=(), rounding: str = "n
 
 def _build(program: ir.Program, consumed: tuple, rounding: str, parallel: bool) -> CompiledKernel:
     source, attribs, outputs = generate_source(program, consumed, rounding, parallel)
-    namespace = dict(_NAMESPACE)
-    exec(compile(source, f"<vp kernel {program.source}>", "exec"), namespace)
-    func = numba.njit(fastmath=False, error_model="numpy", parallel=bool(parallel),
-                      nogil=True)(namespace["vp_kernel"])
+    func = jit_generated(source, "vp_kernel", _NAMESPACE, "vp", f"<vp kernel {program.source}>",
+                         fastmath=False, error_model="numpy", parallel=bool(parallel),
+                         nogil=True)
     return CompiledKernel(source, attribs, outputs, func, program.is_state_program)
 
 

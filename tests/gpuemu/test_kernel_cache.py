@@ -50,3 +50,196 @@ def test_a_build_does_not_hold_the_lock():
     worker.join(5.0)
     assert seen == ["slow-kernel"]
     assert cache.get("slow", lambda: "rebuilt") == "slow-kernel"
+
+
+# ---------------------------------------------------------------------------------------------
+# the on-disk cache
+
+import json
+import logging
+import os
+import stat
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from gpuemu import _kernel_cache as kc
+
+# A generated kernel whose value depends on a global constant (frozen into the machine code)
+# and on a gpuemu function it calls: what the disk cache must key correctly.
+_SOURCE = "def k(x, out):\n    for i in range(x.shape[0]):\n        out[i] = add_s(x[i], C)\n"
+
+_CHILD = r"""
+import json, sys
+import numpy as np
+from gpuemu import _kernel_cache as kc
+from gpuemu.vp import ops
+c = np.float32(sys.argv[1])
+fn = kc.jit_generated(%r, "k", {"add_s": ops.add_s, "C": c}, "test", fastmath=False)
+x = np.array([1.0, 2.5, -3.0], np.float32)
+out = np.empty(3, np.float32)
+fn(x, out)
+print(json.dumps({"out": out.tolist(), "hits": sum(fn.stats.cache_hits.values()),
+                  "misses": sum(fn.stats.cache_misses.values()), "dir": kc.version_dir()}))
+""" % _SOURCE
+
+
+def _child(cache: str, c: float, **env):
+    e = dict(os.environ, GPUEMU_CACHE_DIR=cache, **env)
+    e.pop("GPUEMU_CACHE", None)
+    e.update(env)
+    res = subprocess.run([sys.executable, "-c", _CHILD, repr(c)], env=e, capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    return json.loads(res.stdout.strip().splitlines()[-1])
+
+
+@pytest.fixture
+def fresh_state(monkeypatch):
+    monkeypatch.delenv("GPUEMU_CACHE", raising=False)
+    kc._reset_for_tests()
+    yield monkeypatch
+    kc._reset_for_tests()
+
+
+def test_second_process_loads_the_kernel_and_a_new_constant_is_a_new_kernel(tmp_path):
+    cache = str(tmp_path / "c")
+    first = _child(cache, 0.5)
+    assert first["out"] == [1.5, 3.0, -2.5]          # x + 0.5, exact in float32
+    assert (first["hits"], first["misses"]) == (0, 1)
+    assert first["dir"].startswith(cache + os.sep + "v")
+    second = _child(cache, 0.5)
+    assert (second["hits"], second["misses"]) == (1, 0)
+    assert second["out"] == first["out"]
+    # The same source with another value of the global C must not reuse the kernel.
+    third = _child(cache, 0.25)
+    assert third["out"] == [1.25, 2.75, -2.75]
+    assert third["misses"] == 1
+    gen = sorted(os.listdir(os.path.join(first["dir"], "generated")))
+    assert len(gen) == 2 and all(g.startswith("test_") and g.endswith(".py") for g in gen)
+
+
+def test_two_processes_at_once_then_a_third_hits(tmp_path):
+    cache = str(tmp_path / "c")
+    env = dict(os.environ, GPUEMU_CACHE_DIR=cache)
+    env.pop("GPUEMU_CACHE", None)
+    procs = [subprocess.Popen([sys.executable, "-c", _CHILD, "0.5"], env=env,
+                              stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+             for _ in range(2)]
+    outs = [p.communicate(timeout=300) for p in procs]
+    assert all(p.returncode == 0 for p in procs), [o[1] for o in outs]
+    for out, _ in outs:
+        assert json.loads(out.strip().splitlines()[-1])["out"] == [1.5, 3.0, -2.5]
+    third = _child(cache, 0.5)
+    assert (third["hits"], third["misses"]) == (1, 0)
+    leftovers = [f for _, _, fs in os.walk(cache) for f in fs if ".tmp" in f]
+    assert leftovers == []
+
+
+def test_damaged_cache_file_is_a_miss(tmp_path):
+    cache = str(tmp_path / "c")
+    first = _child(cache, 0.5)
+    for dirpath, _, files in os.walk(first["dir"]):
+        for f in files:
+            if f.endswith(".nbc"):
+                with open(os.path.join(dirpath, f), "wb") as fh:
+                    fh.write(b"not a pickle")
+    again = _child(cache, 0.5)
+    assert again["out"] == [1.5, 3.0, -2.5]
+    assert again["misses"] == 1
+
+
+@pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0,
+                    reason="needs POSIX permissions and a non-root user")
+def test_read_only_directory_falls_back_to_memory(tmp_path, fresh_state, caplog):
+    ro = tmp_path / "ro"
+    ro.mkdir()
+    ro.chmod(stat.S_IRUSR | stat.S_IXUSR)
+    fresh_state.setenv("GPUEMU_CACHE_DIR", str(ro / "sub"))
+    from gpuemu.vp import ops
+    with caplog.at_level(logging.INFO, logger="gpuemu.kernel_cache"):
+        fn = kc.jit_generated(_SOURCE, "k", {"add_s": ops.add_s, "C": np.float32(2)}, "test",
+                              fastmath=False)
+    out = np.empty(1, np.float32)
+    fn(np.array([1.0], np.float32), out)
+    assert out[0] == 3.0
+    assert kc.version_dir() is None
+    assert "cache off" in caplog.text
+
+
+def test_unwritable_root_falls_back(tmp_path, fresh_state, caplog):
+    # A regular file where the directory should be: cannot be created, whoever runs this.
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    fresh_state.setenv("GPUEMU_CACHE_DIR", str(blocker / "cache"))
+    with caplog.at_level(logging.INFO, logger="gpuemu.kernel_cache"):
+        assert kc.version_dir() is None
+    assert "cache off" in caplog.text
+    from gpuemu.vp import ops
+    fn = kc.jit_generated(_SOURCE, "k", {"add_s": ops.add_s, "C": np.float32(1)}, "test",
+                          fastmath=False)
+    out = np.empty(1, np.float32)
+    fn(np.array([1.0], np.float32), out)
+    assert out[0] == 2.0
+
+
+def test_cache_dir_rules(fresh_state):
+    fresh_state.delenv("GPUEMU_CACHE_DIR", raising=False)
+    fresh_state.setenv("NUMBA_CACHE_DIR", "/some/where")
+    assert kc.cache_dir() == os.path.join("/some/where", "gpuemu")
+    fresh_state.setenv("GPUEMU_CACHE_DIR", "/else/where")
+    assert kc.cache_dir() == "/else/where"
+    fresh_state.setenv("GPUEMU_CACHE", "0")
+    assert kc.cache_dir() is None
+    assert kc.version_dir() is None
+    fresh_state.delenv("GPUEMU_CACHE")
+    fresh_state.delenv("GPUEMU_CACHE_DIR")
+    fresh_state.delenv("NUMBA_CACHE_DIR")
+    if sys.platform.startswith("linux"):
+        fresh_state.setenv("XDG_CACHE_HOME", "/xdg")
+        assert kc.cache_dir() == "/xdg/gpuemu"
+
+
+def test_old_versions_are_pruned(tmp_path, fresh_state):
+    root = tmp_path / "c"
+    for i in range(5):
+        d = root / f"v{i:020d}"
+        d.mkdir(parents=True)
+        os.utime(d, (1000 + i, 1000 + i))
+    fresh_state.setenv("GPUEMU_CACHE_DIR", str(root))
+    vd = kc.version_dir()
+    left = sorted(os.listdir(root))
+    # this version plus the KEEP_VERSIONS - 1 most recent others
+    assert os.path.basename(vd) in left
+    assert sorted(set(left) - {os.path.basename(vd)}) == [f"v{i:020d}" for i in (3, 4)]
+
+
+def test_fingerprint():
+    from gpuemu.vp import ops
+    assert kc.fingerprint(np.float32(1)) != kc.fingerprint(np.float32(2))
+    assert kc.fingerprint(np.float32(0.0)) != kc.fingerprint(np.float32(-0.0))
+    assert kc.fingerprint(np.arange(3)) != kc.fingerprint(np.arange(3) + 1)
+    assert kc.fingerprint(ops.add_s) == kc.fingerprint(ops.add_s)
+    assert kc.fingerprint(ops.add_s) != kc.fingerprint(ops.mul_s)
+    assert kc.fingerprint(np) == ("module", "numpy")
+    assert kc.fingerprint(object()) is None
+    assert kc.fingerprint((1, object())) is None
+
+
+def test_unfingerprintable_global_is_compiled_in_memory(tmp_path, fresh_state):
+    fresh_state.setenv("GPUEMU_CACHE_DIR", str(tmp_path / "c"))
+
+    class Opaque:
+        pass
+
+    src = "def k(x):\n    return x + 1\n"
+    fn = kc.jit_generated(src, "k", {"O": Opaque()}, "test", fastmath=False)
+    assert fn(1) == 2
+    assert not os.path.exists(os.path.join(kc.version_dir(), "generated"))
+
+
+def test_jit_rejects_cache_option():
+    with pytest.raises(TypeError):
+        kc.jit(cache=True)
