@@ -13,7 +13,8 @@ def add_parser(sub):
                        "reference.")
     rs = p.add_subparsers(dest="report", metavar="REPORT")
     e = rs.add_parser("error-vs-time", help="sweep paths, table, minimum texture, precision, "
-                      "image size (and the ray caster's passes); plot error against time",
+                      "image size (and the ray caster's passes, and MIP and isosurfaces); "
+                      "plot error against time",
                       description="Render every setting of a sweep, time it (median of "
                       "repeats) and measure its error against the exact reference; write "
                       "DIR/results.csv, DIR/error_vs_time.png and DIR/report.md.")

@@ -41,6 +41,11 @@ __all__ = ["Setting", "short_sweep", "full_sweep", "run_sweep", "pareto_front", 
 
 #: Series of the plot (one per path; the ray caster's pass counts and time limits separately).
 SERIES = ("geforce3", "radeon8500", "float", "raycast")
+#: Models besides emission-absorption in the sweeps (each path at the base setting).
+OTHER_MODELS = ("mip", "iso")
+#: Opaque models: the hardware paths' framebuffer alpha is the alpha-tested table alpha, so
+#: their rows compare coverage (alpha > 0) instead.
+OPAQUE_MODELS = ("iso", "iso-lit")
 #: Error targets of the report's "best setting" table (same units as the error metric).
 ERROR_TARGETS = (1e-1, 3e-2, 1e-2, 5e-3, 3e-3, 2e-3, 1e-3, 3e-4, 1e-4)
 
@@ -66,6 +71,10 @@ class Setting:
         Ray caster: the image after this many passes (None: run to completion).
     time_limit : float or None
         Ray caster: stop after this many seconds (timing dependent).
+    model : str
+        Optical model (``celproj.models``; default ``"ea"``). The plot, the Pareto front and
+        the error targets are over the ``"ea"`` rows (the other models draw other images);
+        the report lists the other models' rows in a table of their own.
     """
 
     path: str = "geforce3"
@@ -76,8 +85,13 @@ class Setting:
     edge_fix: bool = False
     passes: int | None = None
     time_limit: float | None = None
+    model: str = "ea"
 
     def label(self) -> str:
+        head = "" if self.model == "ea" else f"{self.model}: "
+        return head + self._label()
+
+    def _label(self) -> str:
         if self.path == "raycast":
             stop = (f"{self.passes} passes" if self.passes is not None else
                     f"{self.time_limit:g} s" if self.time_limit is not None else "complete")
@@ -106,6 +120,9 @@ def _dedupe(settings):
         elif s.path == "radeon8500":
             s = replace(s, min_texture_size=32)
         if s.path == "raycast":
+            if s.model != "ea":
+                raise ValueError(f"the ray caster renders emission-absorption only, not "
+                                 f"{s.model!r}")
             s = replace(s, min_texture_size=32, precision="float", edge_fix=False)
         if s not in seen:
             seen.add(s)
@@ -129,6 +146,10 @@ def short_sweep(size: int = 64) -> list[Setting]:
             out += [replace(base, min_texture_size=n) for n in (8, 16, 64)]
     out += [Setting(path="raycast", size=size, passes=k) for k in (2, 4, 8)]
     out.append(Setting(path="raycast", size=size))
+    # Other optical models at the base setting: their own errors, and what they leave out
+    # (the visibility sort, the depth buffer, blending, the 3D table) with the time saved.
+    out += [Setting(path=p, size=size, model=m) for m in OTHER_MODELS
+            for p in ("geforce3", "radeon8500", "float")]
     return _dedupe(out)
 
 
@@ -150,6 +171,11 @@ def full_sweep() -> list[Setting]:
                     for k in (1, 2, 4, 8, 16, 32, 64)]
             out.append(Setting(path="raycast", table_size=n, size=size))
         out += [Setting(path="raycast", size=size, time_limit=t) for t in (0.25, 0.5, 1.0, 2.0)]
+        for m in OTHER_MODELS:
+            for n in (16, 64):
+                out += [Setting("geforce3", n, 32, "hardware", size, False, model=m),
+                        Setting("radeon8500", n, 32, "hardware", size, False, model=m)]
+            out.append(Setting(path="float", size=size, model=m))
     return _dedupe(out)
 
 
@@ -186,7 +212,7 @@ PHASES = ("setup", "sort", "vertex", "raster", "fragment", "blend", "fetch")
 
 def _render_kwargs(s: Setting, camera, tf) -> dict:
     """``Renderer.render`` keyword arguments of an emulated setting."""
-    return dict(size=(s.size, s.size), path=s.path, tf=tf, camera=camera,
+    return dict(size=(s.size, s.size), path=s.path, model=s.model, tf=tf, camera=camera,
                 table_size=s.table_size, min_texture_size=s.min_texture_size,
                 precision=None if s.path == "float" else s.precision, edge_fix=s.edge_fix,
                 progress=False)
@@ -282,7 +308,8 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
         Timed renders per setting (after one warm-up); the time is their median.
     view : (azimuth, elevation)
     tf : TransferFunction, optional
-        Default: :func:`celproj.render.default_tf` of the mesh.
+        Default: :func:`celproj.render.default_tf` of the mesh for emission-absorption, and
+        each other model's own default (MIP: the grey ramp; isosurfaces use no TF).
     reference_tol : float
         Error bound of the reference (:func:`celproj.reference.render_reference`).
     accounting : bool
@@ -300,7 +327,11 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
     from .accounting import describe, time_saved, total_saved
 
     m = load_scene(mesh)
+    user_tf = tf
     tf = tf if tf is not None else default_tf(m)
+
+    def tf_for(model):
+        return tf if model == "ea" else user_tf
     renderer = Renderer(m)
     settings = _dedupe(list(settings))
     refs, cams, saved_cache = {}, {}, {}
@@ -312,18 +343,20 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
             cams[size] = Camera.orbit(m.bounds, size, size, *view)
         return cams[size]
 
-    def reference_for(size):
-        if size not in refs:
+    def reference_for(size, model="ea"):
+        key = (size, model)
+        if key not in refs:
             t0 = time.perf_counter()
             # Through the renderer: the model's own optical model and clear colour.
-            res = renderer.render(path="reference", tf=tf, camera=camera_for(size),
+            res = renderer.render(path="reference", model=model, tf=tf_for(model),
+                                  camera=camera_for(size),
                                   size=(size, size), reference_tol=reference_tol, progress=False)
-            refs[size] = (res.pixels, float(res.stats["reference"]["max_error_bound"]),
-                          time.perf_counter() - t0)
+            refs[key] = (res.pixels, float(res.stats["reference"]["max_error_bound"]),
+                         time.perf_counter() - t0)
             if log:
-                log(f"reference {size}x{size}: {refs[size][2]:.2f} s, "
-                    f"error bound {refs[size][1]:.2g}")
-        return refs[size]
+                log(f"reference {model} {size}x{size}: {refs[key][2]:.2f} s, "
+                    f"error bound {refs[key][1]:.2g}")
+        return refs[key]
 
     outputs = {}
     ray_groups: dict = {}
@@ -332,7 +365,7 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
             ray_groups.setdefault((s.size, s.table_size), []).append(s)
             continue
         t0 = time.perf_counter()
-        outputs[s] = _render_emulated(renderer, s, camera_for(s.size), tf, repeats)
+        outputs[s] = _render_emulated(renderer, s, camera_for(s.size), tf_for(s.model), repeats)
         if log:
             log(f"{s.label()}: {outputs[s][1]['seconds']:.3f} s "
                 f"({time.perf_counter() - t0:.1f} s with repeats)")
@@ -346,7 +379,12 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
 
     for s in settings:
         img, info = outputs[s]
-        ref, ref_bound, ref_seconds = reference_for(s.size)
+        ref, ref_bound, ref_seconds = reference_for(s.size, s.model)
+        if s.model in OPAQUE_MODELS and s.path != "float":
+            # The opaque isosurfaces' framebuffer alpha is the filtered table alpha that
+            # passed the alpha test (0.5 .. 1), not an opacity: compare coverage.
+            img = np.array(img, copy=True)
+            img[..., 3] = (img[..., 3] > 0).astype(img.dtype)
         fig = error_figures(img, ref)
         row = {**asdict(s), "label": s.label(), "series": s.path,
                "timing_dependent": int(s.timing_dependent), "repeats": int(repeats),
@@ -361,9 +399,11 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
             key = (tuple(info["left_out"]), s if emulated else None, s.size, s.table_size)
             if key not in saved_cache:
                 saved_cache[key] = time_saved(
-                    info["left_out"], m, camera_for(s.size), tf, table_size=s.table_size,
+                    info["left_out"], m, camera_for(s.size), tf_for(s.model),
+                    table_size=s.table_size,
                     repeats=repeats, renderer=renderer if emulated else None,
-                    render_kwargs=_render_kwargs(s, camera_for(s.size), tf) if emulated
+                    render_kwargs=_render_kwargs(s, camera_for(s.size), tf_for(s.model))
+                    if emulated
                     else None)
             entries = saved_cache[key]
             row["time_saved_s"] = total_saved(entries)
@@ -399,7 +439,7 @@ def best_for_targets(rows, targets=ERROR_TARGETS, x: str = "seconds", y: str = "
 
 
 # ------------------------------------------------------------------------------ output
-CSV_COLUMNS = (["label", "series", "path", "table_size", "min_texture_size", "precision", "size",
+CSV_COLUMNS = (["label", "series", "path", "model", "table_size", "min_texture_size", "precision", "size",
                 "edge_fix", "passes", "time_limit", "timing_dependent", "cells", "repeats",
                 "seconds", "seconds_min", "first_seconds", "passes_done", "fragments"]
                + [f"t_{k}" for k in PHASES]
@@ -446,8 +486,15 @@ _STYLE = {"geforce3": ("tab:green", "o"), "radeon8500": ("tab:red", "s"),
           "float": ("tab:blue", "^"), "raycast": ("tab:purple", "D")}
 
 
+def ea_rows(rows) -> list:
+    """The emission-absorption rows (the sweep's main axis; rows without a model count)."""
+    return [r for r in rows if str(r.get("model") or "ea") == "ea"]
+
+
 def plot(rows, path, y: str = "rmse", title: str | None = None) -> None:
-    """Error against time, one series per path, the Pareto front as a step line (Agg)."""
+    """Error against time, one series per path, the Pareto front as a step line (Agg); the
+    emission-absorption rows only."""
+    rows = ea_rows(rows)
     import matplotlib
     matplotlib.use("Agg")
     from matplotlib.figure import Figure
@@ -491,7 +538,11 @@ def _g(v, digits=3):
 
 def write_report(rows, path, *, mesh_label: str, command: str, y: str = "rmse",
                  png_name: str = "error_vs_time.png") -> None:
-    """``report.md``: the plot, the Pareto front, the best setting per error target, the table."""
+    """``report.md``: the plot, the Pareto front, the best setting per error target, the table
+    (emission-absorption), the other models' rows, and the time saved per left-out part."""
+    all_rows = rows
+    others = [r for r in rows if str(r.get("model") or "ea") != "ea"]
+    rows = ea_rows(rows)
     front = set(pareto_front(rows, y=y))
     lines = [f"# Error against run time: {mesh_label}", "",
              f"Generated by `{command}`. Errors are against the exact float64 reference "
@@ -529,11 +580,29 @@ def write_report(rows, path, *, mesh_label: str, command: str, y: str = "rmse",
                      f"{_g(r['rmse'])} | {_g(r['max'])} | {_g(r['p99'])} | {_g(r['psnr'])} | "
                      f"{per} | {int(float(r['nan']))}/{int(float(r['inf']))} | "
                      f"{r.get('left_out', '')} | {_g(r.get('time_saved_s', ''))} |")
+    if others:
+        lines += ["", "## Other optical models", "",
+                  "Each path at the base setting with the model's own default transfer "
+                  "function, against the reference of the same model (not on the plot: "
+                  "another image). Isosurfaces on the hardware paths: the framebuffer alpha is "
+                  "the filtered table alpha that passed the alpha test (0.5 to 1), not an "
+                  "opacity, so their alpha is compared as coverage (alpha > 0).", "",
+                  "| setting | time (s) | RMSE | max | p99 | PSNR (dB) | NaN/Inf | left out | "
+                  "time saved (s) |", "|---|---|---|---|---|---|---|---|---|"]
+        for r in others:
+            lines.append(f"| {r['label']} | {_g(r['seconds'])} | {_g(r['rmse'])} | "
+                         f"{_g(r['max'])} | {_g(r['p99'])} | {_g(r['psnr'])} | "
+                         f"{int(float(r['nan']))}/{int(float(r['inf']))} | "
+                         f"{r.get('left_out', '')} | {_g(r.get('time_saved_s', ''))} |")
+    rows = all_rows
+    order = sorted(range(len(rows)), key=lambda i: float(rows[i]["seconds"]))
     lines += ["", "Time saved (`celproj.reports.accounting`): per left-out part, `forced`: the "
-              "median render time with the part forced on (`force=`, same image) minus the "
-              "median without, same scene, same run, the report's repeats (a difference of "
-              "two medians: it can be slightly negative where the part costs next to "
-              "nothing); `isolated`: the part timed alone (the float path's pre-integration "
+              "median render time with the part forced on (`force=`, same image; the 3D "
+              "table within 1/255) minus the median without, same scene, same run, the "
+              "report's repeats (a difference of two medians: it can be slightly negative "
+              "where the part costs next to nothing); `forced-cold`: the 3D table again with "
+              "the table cache cleared before every render (its build, once per TF; not "
+              "added); `isolated`: the part timed alone (the float path's pre-integration "
               "table, and the visibility sort as a second figure, not added); `not measured`: "
               "no switch and no isolated equivalent.", "",
               "| setting | time saved per left-out part |", "|---|---|"]
@@ -546,7 +615,9 @@ def write_report(rows, path, *, mesh_label: str, command: str, y: str = "rmse",
 
 
 def summary_table(rows, y: str = "rmse") -> str:
-    """Markdown: the Pareto front of the largest image size (setting, time, figures)."""
+    """Markdown: the Pareto front of the largest image size (setting, time, figures), over the
+    emission-absorption rows."""
+    rows = ea_rows(rows)
     size = max(int(float(r["size"])) for r in rows)
     sub = [r for r in rows if int(float(r["size"])) == size]
     lines = [f"Pareto front at {size}x{size} ({y.upper()} against time; the fastest setting "

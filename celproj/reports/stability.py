@@ -74,7 +74,7 @@ RAYCAST_MAX_PASSES = 400
 #: * ``"edge_artifact"`` (maximum 1: only finite and bounded is claimed over the image):
 #:   every grid vertex exactly on a pixel centre puts many centres exactly on edges two front
 #:   faces share (``beta_j = 0``), the exact case of the slides' edge artifact: the cell's
-#:   segment is lost there (measured 0.97 on every path, float included); the test asserts
+#:   segment is lost there (measured up to 0.97, float included); the test asserts
 #:   that every pixel beyond the regular bound lies on a projected edge, and the same scene
 #:   with ``--edge-fix on`` (``vertices_on_pixel_centres_edge_fix``) is regular. The
 #:   reference decides centres on the silhouette by the rasterizer's top-left rule, so the
@@ -516,9 +516,12 @@ def case_picture(result: dict, path) -> None:
         ax = fig.add_subplot(2, n, n + 2 + k)
         e = np.abs(np.asarray(result["images"][p], np.float64) - result["reference"]).max(axis=2)
         e = np.nan_to_num(e, nan=np.inf)[::-1]
-        ax.imshow(np.minimum(e, c["bound"]), vmin=0.0, vmax=max(c["bound"], 1e-12),
-                  cmap="magma", interpolation="nearest")
-        ax.set_title(f"|error| {p}\n(black 0, white >= {c['bound']:.2g})", fontsize=7)
+        # no bound claimed (the ray caster): scale to the largest finite error instead
+        top = c["bound"] if math.isfinite(c["bound"]) else \
+            float(np.max(e[np.isfinite(e)], initial=0.0))
+        top = max(top, 1e-12)
+        ax.imshow(np.minimum(e, top), vmin=0.0, vmax=top, cmap="magma", interpolation="nearest")
+        ax.set_title(f"|error| {p}\n(black 0, white >= {top:.2g})", fontsize=7)
         ax.axis("off")
     fig.suptitle(f"{case.name}: {case.description}", fontsize=8, wrap=True)
     fig.tight_layout(rect=(0, 0, 1, 0.9))

@@ -68,7 +68,45 @@ def test_sweeps_cover_the_axes():
     full = evt.full_sweep()
     assert len(full) > 3 * len(short) and any(s.time_limit for s in full)
     # the float path has no table or minimum texture: one setting per size and edge fix
-    assert len([s for s in full if s.path == "float"]) == 6
+    assert len([s for s in full if s.path == "float" and s.model == "ea"]) == 6
+    # the other models at the base setting, on every emulated path
+    others = {(s.model, s.path) for s in short if s.model != "ea"}
+    assert others == {(m, p) for m in ("mip", "iso") for p in ("geforce3", "radeon8500", "float")}
+    assert all(s.model == "ea" for s in short + full if s.path == "raycast")
+    with pytest.raises(ValueError, match="emission-absorption only"):
+        evt.run_sweep("box:2", [evt.Setting("raycast", size=8, model="mip")], repeats=1)
+
+
+def test_other_models_rows_accounting_and_report(tmp_path):
+    # MIP leaves out the 3D table (one slice serves): measured by forcing it on, warm and
+    # cold; the rows are against the MIP reference and kept off the EA plot and front.
+    s = [evt.Setting("geforce3", 16, 32, "hardware", 16),
+         evt.Setting("geforce3", 16, 32, "hardware", 16, model="mip"),
+         evt.Setting("float", size=16, model="mip"),
+         evt.Setting("radeon8500", 16, 32, "hardware", 16, model="iso")]
+    rows = evt.run_sweep("box:2", s, repeats=1)
+    by = {r["label"]: r for r in rows}
+    mip = by["mip: geforce3 16px table 16 min 32"]
+    assert mip["model"] == "mip" and mip["nan"] == 0 and 0 < mip["rmse"] < 0.1
+    assert "3D table" in mip["left_out"]
+    assert "(forced)" in mip["time_saved"] and "(forced-cold)" in mip["time_saved"]
+    fl = by["mip: float 16px"]
+    # the float path has no table to make 3D: that entry is not measured (and not forced)
+    assert "3D table" in fl["left_out"] and "(forced-cold)" not in fl["time_saved"]
+    assert "not measured" in fl["time_saved"]
+    # the MIP reference is not the EA one: the EA image is far from it
+    assert by["geforce3 16px table 16 min 32"]["rmse"] != mip["rmse"]
+    assert evt.ea_rows(rows) == [rows[0]]
+    # isosurfaces: the alpha-tested table alpha (0.5 .. 1) is compared as coverage, so what
+    # is left is the RGBA8 colour: 0.9 is stored as round(229.5) = 230 of 255
+    iso = by["iso: radeon8500 16px table 16"]
+    assert iso["rmse_a"] == 0.0
+    assert iso["max_r"] == pytest.approx(230 / 255 - 0.9, abs=1e-6)
+    evt.write_report(rows, tmp_path / "report.md", mesh_label="box:2", command="test")
+    md = (tmp_path / "report.md").read_text()
+    assert "## Other optical models" in md and "mip: geforce3 16px" in md
+    evt.write_csv(rows, tmp_path / "r.csv")
+    assert [r["model"] for r in evt.read_csv(tmp_path / "r.csv")] == ["ea", "mip", "mip", "iso"]
 
 
 # ------------------------------------------------------------------ the sweep
