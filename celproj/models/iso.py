@@ -352,6 +352,10 @@ def iso_setup(req: ModelRequest, lit: bool = False) -> ModelSetup:
     if opts:
         raise ValueError(f"unknown iso model options: {', '.join(sorted(opts))}")
     notes = []
+    if req.path in ("geforce3", "radeon8500"):
+        notes.append("framebuffer alpha is the filtered table alpha that passed the alpha "
+                     "test (0.5 to 1), as the slides' fragment stage passes it on: read it as "
+                     "coverage, not opacity")
     outside = [v for v in iso if not lo <= v <= hi]
     if outside:
         notes.append(f"iso-values {outside} lie outside the scalar range [{lo:g}, {hi:g}]: "
