@@ -53,7 +53,8 @@ from .camera import Camera, look_rotation
 from .mesh import TetMesh
 from .render import RenderError
 
-__all__ = ["CellTextures", "encode_mesh", "ray_maps", "perspective_camera", "render_raycast",
+__all__ = ["CellTextures", "encode_mesh", "ray_maps", "perspective_camera", "render_raycast", "widened_boundary",
+           "boundary_edge_neighbours",
            "PROGRAMS", "load_programs", "RaycastError", "UNITS", "BIG", "decode_cells",
            "RaycastFrame", "add_arguments", "options_from_args", "render_for_path"]
 
@@ -115,6 +116,9 @@ class CellTextures:
         ``(lo, hi)``: the maps hold the normalised scalar ``(s - lo) / (hi - lo)`` (its
         gradient and constant mapped in float64; ``hi - lo`` replaced by 1 where it is 0),
         so float32 keeps the variation of scalars whatever their range and offset.
+    boundary_edges : int64 (n_b, 3) or None
+        Per boundary triangle and edge ``j`` (vertex ``j`` to ``j + 1``), the boundary
+        triangle across it (:func:`boundary_edge_neighbours`), for :func:`widened_boundary`.
     """
 
     width: int
@@ -131,6 +135,7 @@ class CellTextures:
     convex: bool
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
     s_range: tuple = (0.0, 1.0)
+    boundary_edges: np.ndarray | None = None
 
     @property
     def s_scale(self) -> float:
@@ -241,7 +246,7 @@ def encode_mesh(mesh: TetMesh, cells_per_row: int | None = None,
     rep = lambda x: np.repeat(x, 3, axis=0).astype(np.float32)  # noqa: E731
     return CellTextures(w, h, layers(v), layers(nrm), layers(nb), layers(sc), pos,
                         rep(cell_tc), rep(plane), n, float(mesh.max_edge_length()),
-                        bool(conn.is_convex()), org, (lo, hi))
+                        bool(conn.is_convex()), org, (lo, hi), boundary_edge_neighbours(tri))
 
 
 def decode_cells(cells_map: np.ndarray, tex: CellTextures) -> tuple:
@@ -325,6 +330,159 @@ def ray_maps(camera: Camera, origin=None) -> tuple[np.ndarray, np.ndarray]:
     return np.ascontiguousarray(origins), np.ascontiguousarray(d)
 
 
+def boundary_edge_neighbours(tri: np.ndarray) -> np.ndarray:
+    """For each edge ``j`` (vertex ``j`` to ``j + 1``) of each boundary triangle, the boundary
+    triangle on the other side of it.
+
+    Parameters
+    ----------
+    tri : int64 (n_b, 3)
+        Vertex indices of the boundary triangles.
+
+    Returns
+    -------
+    int64 (n_b, 3)
+        -1 where no other boundary triangle, or more than one (a non-manifold edge), has it.
+    """
+    tri = np.asarray(tri, np.int64)
+    nb = tri.shape[0]
+    a, b = tri, np.roll(tri, -1, axis=1)
+    lo, hi = np.minimum(a, b).ravel(), np.maximum(a, b).ravel()
+    key = lo * (int(tri.max(initial=0)) + 1) + hi
+    order = np.argsort(key, kind="stable")
+    k = key[order]
+    out = np.full(3 * nb, -1, np.int64)
+    # an edge shared by exactly two triangles: equal neighbours in the sorted keys, and not a
+    # third one on either side
+    pair = np.flatnonzero(k[1:] == k[:-1])
+    if pair.size:
+        lone = np.ones(pair.size, bool)
+        lone &= (pair == 0) | (k[np.maximum(pair - 1, 0)] != k[pair])
+        lone &= (pair + 2 >= k.size) | (k[np.minimum(pair + 2, k.size - 1)] != k[pair])
+        i, j = order[pair[lone]], order[pair[lone] + 1]
+        out[i], out[j] = j // 3, i // 3
+    return out.reshape(nb, 3)
+
+
+def widened_boundary(tex: CellTextures, camera: Camera, delta: float,
+                     max_miter: float = 8.0) -> np.ndarray:
+    """The boundary triangles of ``tex`` with their fold edges moved outwards by ``delta``
+    pixels in window space, in their own planes (the positions step 1 draws).
+
+    The rasterizer decides coverage with vertices snapped to its subpixel grid, the rays of
+    :func:`ray_maps` go through the exact pixel centres. Where two front-facing boundary
+    faces meet, a pixel centre that the snapping moves across their edge is covered by the
+    other face, but at a *fold* - a reflex edge of the boundary between a front-facing and a
+    back-facing face - nothing else covers it: the ray leaves the mesh through the
+    back-facing face just before the edge and should re-enter through the front-facing one
+    just after it, and without the entry it loses the whole rest of its path. (At a convex
+    silhouette the same miss loses a chord of the snapping's length, a negligible part.)
+    Moving the fold edges of the front-facing face outwards by more than the snapping can
+    move an edge makes its rasterization cover every pixel centre the exact face covers. The
+    pixels it covers in addition have rays that pass the reflex edge inside the mesh, so
+    their fragments are behind the nearer entry of step 1 (depth test LESS) or not beyond the
+    ray's last point on re-entry (enter_cell.fp kills them): they change nothing. Other edges
+    are left as they are (widening every edge would let a face steal pixels just outside its
+    silhouette from the true entry behind it). The fragment program intersects the ray with
+    the face's plane, so the entry point does not depend on the triangle's outline.
+
+    Parameters
+    ----------
+    tex : CellTextures
+        ``boundary_positions`` float32 (3 n_b, 3) in the maps' coordinates and
+        ``boundary_edges`` (:func:`boundary_edge_neighbours`).
+    camera : Camera
+        Its modelview is applied to ``x + tex.origin`` (as step 1's LoadMatrixf).
+    delta : float
+        Pixels a fold edge moves outwards.
+    max_miter : float
+        A vertex moves at most ``max_miter * delta`` (the corner of a thin triangle is cut
+        there, so coverage of pixel centres within ``delta`` of such a corner is not
+        guaranteed).
+
+    Returns
+    -------
+    float32 (3 n_b, 3)
+        Triangles with a clip w <= 0 at a vertex or without area in window space, and
+        triangles without a fold edge, are returned as they were.
+    """
+    p = np.asarray(tex.boundary_positions, np.float64).reshape(-1, 3, 3)
+    nbr = tex.boundary_edges
+    if nbr is None:
+        # a CellTextures made without it: shared vertices have identical positions
+        _, inv = np.unique(np.asarray(tex.boundary_positions), axis=0, return_inverse=True)
+        nbr = boundary_edge_neighbours(inv.reshape(-1, 3))
+    shift = np.eye(4)
+    shift[:3, 3] = tex.origin
+    M = np.asarray(camera.projection, np.float64) @ np.asarray(camera.modelview, np.float64) \
+        @ shift
+    vw, vh = float(camera.viewport[2]), float(camera.viewport[3])
+    clip = np.concatenate([p, np.ones(p.shape[:2] + (1,))], -1) @ M.T       # (n, 3, 4)
+    cw = clip[..., 3]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ndc = clip[..., :3] / cw[..., None]
+    xy = np.stack([(ndc[..., 0] + 1) * 0.5 * vw, (ndc[..., 1] + 1) * 0.5 * vh], -1)
+    a, b, c = xy[:, 0], xy[:, 1], xy[:, 2]
+    area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
+    ok = np.all(cw > 0, axis=1) & np.isfinite(area)
+    front = ok & (area > 1e-12)
+    back = ok & (area < -1e-12)
+    # fold edges: front-facing here, back-facing across the edge, and reflex (the far vertex
+    # of the other face lies outside this face's plane)
+    nrm3 = np.cross(p[:, 1] - p[:, 0], p[:, 2] - p[:, 0])
+    size = np.linalg.norm(nrm3, axis=1)
+    other = np.where(nbr >= 0, nbr, 0)
+    fold = front[:, None] & (nbr >= 0) & back[other]
+    j0 = np.arange(3)
+    ea, eb = p[:, j0], p[:, (j0 + 1) % 3]                                   # (n, 3, 3)
+    q = p[other]                                                            # (n, 3, 3, 3)
+    # the other face's vertex that is on neither end of the edge
+    dist = np.minimum(np.linalg.norm(q - ea[:, :, None], axis=-1),
+                      np.linalg.norm(q - eb[:, :, None], axis=-1))          # (n, 3, 3)
+    far = q[np.arange(len(p))[:, None], j0[None, :], np.argmax(dist, axis=-1)]
+    height = np.einsum("ij,ikj->ik", nrm3, far - ea)
+    fold &= height > 1e-9 * size[:, None] * np.sqrt(size)[:, None]
+    move_any = np.any(fold, axis=1)
+    out = p.copy()
+    if not move_any.any():
+        return out.reshape(-1, 3).astype(np.float32)
+    d = np.roll(xy, -1, axis=1) - xy                     # edge j: vertex j -> j + 1
+    with np.errstate(divide="ignore", invalid="ignore"):
+        n2 = np.stack([d[..., 1], -d[..., 0]], -1)       # outward for counter-clockwise
+        n2 /= np.linalg.norm(n2, axis=-1, keepdims=True)
+    off = np.where(fold, float(delta), 0.0)
+    inv = np.linalg.inv(M)
+    for k in range(3):
+        ein, eout = (k - 1) % 3, k                      # the edges that meet at vertex k
+        A = np.stack([n2[:, ein], n2[:, eout]], 1)      # (n, 2, 2)
+        rhs = np.stack([off[:, ein], off[:, eout]], 1)
+        det = A[:, 0, 0] * A[:, 1, 1] - A[:, 0, 1] * A[:, 1, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mv = np.stack([(rhs[:, 0] * A[:, 1, 1] - rhs[:, 1] * A[:, 0, 1]) / det,
+                           (A[:, 0, 0] * rhs[:, 1] - A[:, 1, 0] * rhs[:, 0]) / det], -1)
+        ln = np.linalg.norm(mv, axis=-1, keepdims=True)
+        cap = max_miter * float(delta)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            mv = np.where(ln > cap, mv * (cap / ln), mv)
+        sel = move_any & np.all(np.isfinite(mv), axis=1) & (ln[:, 0] > 0)
+        qx = xy[:, k] + mv
+        # window z is affine in window x, y over a plane (in perspective too): the moved
+        # vertex's barycentric coordinates give its depth; then unproject
+        with np.errstate(divide="ignore", invalid="ignore"):
+            wa = ((b[:, 0] - qx[:, 0]) * (c[:, 1] - qx[:, 1]) -
+                  (b[:, 1] - qx[:, 1]) * (c[:, 0] - qx[:, 0])) / area
+            wb = ((c[:, 0] - qx[:, 0]) * (a[:, 1] - qx[:, 1]) -
+                  (c[:, 1] - qx[:, 1]) * (a[:, 0] - qx[:, 0])) / area
+        z = wa * ndc[:, 0, 2] + wb * ndc[:, 1, 2] + (1.0 - wa - wb) * ndc[:, 2, 2]
+        nd = np.stack([qx[:, 0] / vw * 2 - 1, qx[:, 1] / vh * 2 - 1, z, np.ones(len(z))], -1)
+        h = nd @ inv.T
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = h[:, :3] / h[:, 3:4]
+        sel &= np.all(np.isfinite(x), axis=1)
+        out[sel, k] = x[sel]
+    return out.reshape(-1, 3).astype(np.float32)
+
+
 # ------------------------------------------------------------------------------ programs
 _PROGRAM_CACHE: dict = {}
 
@@ -400,8 +558,8 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
                    length_size: int | None = None, table_format: str = "rgba8",
                    max_passes: int | None = None, time_limit: float | None = None,
                    opacity_threshold: float | None = None, reentry: bool = True,
-                   early_depth_test: bool = True, engine: str = "numba",
-                   limits: str | None = None, cells_per_row: int | None = None,
+                   early_depth_test: bool = True, conservative_entry: bool = True,
+                   engine: str = "numba", limits: str | None = None, cells_per_row: int | None = None,
                    on_pass=None, scalar: str | None = None, encoded: CellTextures | None = None):
     """Render a tetrahedral mesh by multi-pass ray casting on the emulated GL.
 
@@ -440,6 +598,12 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
         report, which notes that re-entry breaks its scheme); False: the report's scheme.
     early_depth_test : bool
         Mask stopped rays in the depth buffer and let the context test depth before shading.
+    conservative_entry : bool
+        Draw the boundary faces of step 1 (and re-entry) with their fold edges moved out by
+        two subpixel units (:func:`widened_boundary`), so that a ray that re-enters the mesh
+        just after a reflex edge of the boundary gets its entry also where the snapped
+        rasterization leaves the pixel centre just outside the face; False: the faces as
+        they are (such a ray is not restarted and misses the rest of the mesh).
     engine : {"numba", "numpy"}
         Executors of the context and of the fragment programs (bit-identical images).
     limits : str, optional
@@ -590,6 +754,11 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
     mvp_rows = (np.asarray(cam.projection, np.float64).T.ravel(),
                 (np.asarray(cam.modelview, np.float64) @ shift).T.ravel())
     quad_xy = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], np.float32)
+    # Step 1 rasterizes the boundary faces with their fold edges moved out by two subpixel
+    # units (widened_boundary: no pixel centre a face covers is lost to the vertex snapping
+    # at a reflex edge between a front- and a back-facing boundary face).
+    entry_positions = (widened_boundary(tex, cam, 2.0 / (1 << ctx.subpixel_bits))
+                       if conservative_entry else tex.boundary_positions)
     query = int(ctx.GenQueriesARB(1)[0])
     instr = {k: 0 for k in PROGRAMS}
     shaded = {k: 0 for k in PROGRAMS}
@@ -613,7 +782,7 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
         if counted:
             ctx.BeginQueryARB(gl.SAMPLES_PASSED_ARB, query)
         if boundary:
-            st = ctx.draw(gl.TRIANGLES, tex.boundary_positions,
+            st = ctx.draw(gl.TRIANGLES, entry_positions,
                           texcoord={0: tex.boundary_cell, 1: tex.boundary_plane})
         else:
             q = np.zeros((4, 3), np.float32)
@@ -762,6 +931,7 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
                      "table_format": table_format, "max_passes": max_passes,
                      "time_limit": time_limit, "opacity_threshold": opacity_threshold,
                      "reentry": bool(reentry), "early_depth_test": bool(early_depth_test),
+                     "conservative_entry": bool(conservative_entry),
                      "engine": engine, "limits": limits or "radeon9700",
                      "framebuffer": "float_nv", "camera": cam.to_dict(),
                      "cell_textures": [tex.width, tex.height, 4]},

@@ -425,3 +425,106 @@ def test_rays_along_mesh_edges():
     assert err[16, 16] < 2e-3 and err.max() < 5e-3
     assert res.stats["raycast"]["rays"]["stuck"] == 0
     assert res.stats["raycast"]["rays"]["unfinished"] == 0
+
+
+# ------------------------------------------------------------------ folds of the boundary
+def _fold_camera(edge_offset: float, n: int = 16) -> Camera:
+    """An orthographic n x n view of ``notched_box(4)`` along r = (-1, 0.13, -1)/|.|, shifted so
+    that the centres of pixel column n/2 pass ``edge_offset`` subpixel units (1/256 pixel) on
+    the floor's side of the slot's reflex edge x = 0.75, z = 0.5. Those rays leave the mesh
+    through the slot's wall (back-facing) just before the edge and re-enter through its floor
+    (front-facing) just after it: a fold of the boundary."""
+    r = np.array([-1.0, 0.13, -1.0])
+    r /= np.linalg.norm(r)
+    z = -r
+    x = np.cross((0.0, 1.0, 0.0), z)
+    x /= np.linalg.norm(x)
+    mv = np.eye(4)
+    mv[:3, :3] = np.stack([x, np.cross(z, x), z])
+    mv[:3, 3] = -mv[:3, :3] @ np.full(3, 0.5) - (0.0, 0.0, 3.0)
+    pr = np.diag([1.0, 1.0, -0.5, 1.0])                      # glOrtho(-1, 1, -1, 1, 1, 5)
+    pr[2, 3] = -1.5
+
+    def xw(p):                                             # window x at shift 0
+        return ((pr @ mv @ np.r_[p, 1.0])[0] + 1.0) * n / 2
+    edge, floor = xw([0.75, 0.5, 0.5]), xw([0.5, 0.5, 0.5])
+    side = np.sign(floor - edge)
+    # pixel centre n/2 + 0.5 = edge + side * offset / 256
+    pr[0, 3] = (n / 2 + 0.5 - side * edge_offset / 256.0 - edge) * 2.0 / n
+    return Camera(mv, pr, (0, 0, n, n))
+
+
+def test_boundary_edge_neighbours_pair_the_triangles_of_each_edge():
+    tri = np.array([[0, 1, 2], [0, 3, 1], [1, 3, 2], [0, 2, 3], [4, 5, 6]])
+    nb = raycast.boundary_edge_neighbours(tri)
+    # the four faces of tetrahedron (0, 1, 2, 3): edge j of triangle k runs from vertex j to
+    # j + 1, e.g. (0, 1) of triangle 0 is (1, 0) of triangle 1
+    expect = np.array([[1, 2, 3], [3, 2, 0], [1, 3, 0], [0, 2, 1], [-1, -1, -1]])
+    assert np.array_equal(nb, expect)
+    # a non-manifold edge (three triangles) has no partner
+    nb3 = raycast.boundary_edge_neighbours(np.array([[0, 1, 2], [1, 0, 3], [0, 1, 4]]))
+    assert np.all(nb3[:, 0] == -1)
+
+
+def test_widened_boundary_moves_only_fold_edges_by_delta():
+    mesh = generators.notched_box(4)
+    enc = raycast.encode_mesh(mesh)
+    cam = _fold_camera(0.03)
+    delta = 2.0 / 256
+    wide = raycast.widened_boundary(enc, cam, delta).reshape(-1, 3, 3).astype(np.float64)
+    orig = enc.boundary_positions.reshape(-1, 3, 3).astype(np.float64)
+    M = cam.projection @ cam.modelview
+    M = M @ np.block([[np.eye(3), enc.origin[:, None]], [np.zeros((1, 3)), np.ones((1, 1))]])
+
+    def window(p):
+        c = np.concatenate([p, np.ones(p.shape[:-1] + (1,))], -1) @ M.T
+        return (c[..., :2] / c[..., 3:] + 1.0) * 8.0
+    a, b = window(orig), window(wide)
+    # the moved vertices stay in their triangle's plane (model space)
+    nrm = np.cross(orig[:, 1] - orig[:, 0], orig[:, 2] - orig[:, 0])
+    assert np.abs(np.einsum("ij,ikj->ik", nrm, wide - orig[:, :1])).max() < 1e-6
+    # each edge line moved outwards by 0 or delta pixels; only front-facing triangles moved
+    area = ((a[:, 1, 0] - a[:, 0, 0]) * (a[:, 2, 1] - a[:, 0, 1]) -
+            (a[:, 1, 1] - a[:, 0, 1]) * (a[:, 2, 0] - a[:, 0, 0]))
+    moved = np.zeros(a.shape[:2])
+    for j in range(3):
+        p0, p1 = a[:, j], a[:, (j + 1) % 3]
+        d = p1 - p0
+        out = np.stack([d[:, 1], -d[:, 0]], -1) / np.linalg.norm(d, axis=1)[:, None]
+        out *= np.sign(area)[:, None]
+        moved[:, j] = np.einsum("ij,ij->i", b[:, j] - p0, out)      # vertex j on edge j
+    assert np.all((np.abs(moved) < 1e-4) | (np.abs(moved - delta) < 1e-4))
+    fold = np.abs(moved - delta) < 1e-4
+    assert fold.any() and np.all(area[fold.any(axis=1)] > 0)
+    # the fold edges lie on the slot's two reflex edges (x = 0.25 or 0.75, z = 0.5)
+    k, j = np.nonzero(fold)
+    for e in (orig[k, j], orig[k, (j + 1) % 3]):
+        g = e + enc.origin
+        assert np.allclose(g[:, 2], 0.5) and np.all(np.isclose(g[:, 0], 0.25) |
+                                                     np.isclose(g[:, 0], 0.75))
+
+
+def test_rays_at_a_fold_of_the_boundary_reenter():
+    """Pixel centres 0.03 subpixel units on the floor's side of the reflex edge: the exact ray
+    re-enters the mesh there, but the snapped floor triangle leaves them out (the edge is its
+    right edge, so the tie falls outside). With the fold edges widened the rays are restarted
+    and the image agrees with the reference (the default scene had three such pixels, errors
+    0.74, 0.58 and 0.06)."""
+    from celproj.reference import render_reference
+
+    mesh = generators.notched_box(4)
+    cam = _fold_camera(0.03)
+    on = run(mesh, camera=cam)
+    off = run(mesh, camera=cam, conservative_entry=False)
+    ref, st = render_reference(mesh, cam, default_tf(mesh))
+    tf = default_tf(mesh)
+    e_table = table_error(table_for(mesh, tf), tf, n=4000)["max"]
+    col = st["entries"][:, 8] == 2
+    assert col.sum() >= 4                              # the rays through the fold re-enter
+    err_on = np.abs(on.pixels - ref).max(axis=-1)
+    err_off = np.abs(off.pixels - ref).max(axis=-1)
+    assert np.all(err_on <= st["segments_per_pixel"] * e_table + 2e-5)
+    # without the widening the same rays stop at the fold (what the fix removes)
+    assert np.all(err_off[col, 8] > 0.02) and err_off[col, 8].max() > 0.08
+    assert on.stats["settings"]["conservative_entry"] and \
+        not off.stats["settings"]["conservative_entry"]
