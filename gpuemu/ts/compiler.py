@@ -20,7 +20,7 @@ from .._kernel_cache import jit, jit_generated
 from . import ir, ops
 from .plan import CONVENTIONAL
 
-__all__ = ["compile_plan", "kernel_source", "cache_info"]
+__all__ = ["compile_plan", "kernel_source", "kernel_arguments", "cache_info"]
 
 _JIT = dict(fastmath=False, error_model="numpy", nogil=True)
 _OPS = {name: jit(**_JIT)(getattr(ops, name)) for name in (
@@ -53,13 +53,25 @@ def _convert(u: int, base: str) -> tuple[list, list | None]:
     return sh, sh
 
 
+def kernel_arguments(units: int) -> list:
+    """The kernel's array arguments before the textures, per unit ``u`` of ``units``:
+    ``tc{u}`` float32 (N, 4) coordinates, ``lods{u}`` float32 (N,) lambda, ``shader_out{u}`` and
+    ``rgba_out{u}`` float32 (N, 4) results. Per-unit arrays (not one (units, N, 4) block) let
+    the caller pass the interpolated attributes as they are and allocate only the results a
+    draw produces; an array the kernel does not touch may have no rows."""
+    args = ["n", "params", "lo", "hi", "keep", "depth_out"]
+    for name in ("tc", "lods", "shader_out", "rgba_out"):
+        args += [f"{name}{u}" for u in range(units)]
+    return args
+
+
 def kernel_source(plans) -> tuple[str, list]:
     """Python source of the kernel for ``plans`` and the fetching units it takes textures of."""
     fetch_units = [p.unit for p in plans if p.fetch]
-    args = ["tc", "lods", "params", "lo", "hi", "keep", "depth_out", "rgba_out", "shader_out"]
+    args = kernel_arguments(len(plans))
     for u in fetch_units:
         args += [f"tx{u}", f"lv{u}", f"ip{u}", f"fp{u}"]
-    L = [f"def ts_kernel({', '.join(args)}):", "    n = tc.shape[1]"]
+    L = [f"def ts_kernel({', '.join(args)}):"]
     for u in fetch_units:
         L.append(f"    b{u} = np.empty(4, np.float32)")
     L.append("    for i in range(n):")
@@ -69,7 +81,7 @@ def kernel_source(plans) -> tuple[str, list]:
     have_sh = set()
 
     def coord(u, k):
-        return f"tc[{u}, i, {k}]"
+        return f"tc{u}[i, {k}]"
 
     def dot(u):
         if u in have_dot:
@@ -95,11 +107,11 @@ def kernel_source(plans) -> tuple[str, list]:
         if op == "PASS_THROUGH":
             for k, c in enumerate((s, t, r, q)):
                 emit(f"sh{u}_{k} = clamp01({c})")
-                emit(f"shader_out[{u}, i, {k}] = sh{u}_{k}")
+                emit(f"shader_out{u}[i, {k}] = sh{u}_{k}")
             have_sh.add(u)
             if p.rgba:
                 for k in range(4):
-                    emit(f"rgba_out[{u}, i, {k}] = sh{u}_{k}")
+                    emit(f"rgba_out{u}[i, {k}] = sh{u}_{k}")
             continue
         if op == "CULL_FRAGMENT":
             tests = [f"cull_{'less' if m == 'LESS' else 'gequal'}({c})"
@@ -126,7 +138,7 @@ def kernel_source(plans) -> tuple[str, list]:
         elif op == "DOT_PRODUCT":
             if p.dot:
                 dot(u)
-                emit(f"shader_out[{u}, i, 0] = d{u}")
+                emit(f"shader_out{u}[i, 0] = d{u}")
             continue
         elif op in ("DOT_PRODUCT_TEXTURE_2D", "DOT_PRODUCT_TEXTURE_RECTANGLE"):
             cs = [dot(u - 1), dot(u), "F0"]
@@ -150,19 +162,19 @@ def kernel_source(plans) -> tuple[str, list]:
             continue
         else:  # pragma: no cover
             raise AssertionError(op)
-        lod = f"lods[{u}, i]" if op in CONVENTIONAL else "FNAN"
+        lod = f"lods{u}[i]" if op in CONVENTIONAL else "FNAN"
         emit(f"sample(tx{u}, lv{u}, ip{u}, fp{u}, {cs[0]}, {cs[1]}, {cs[2]}, {lod}, b{u})")
         sh, rg = _convert(u, p.base)
         for k in range(4):
             emit(f"sh{u}_{k} = {sh[k]}")
-            emit(f"shader_out[{u}, i, {k}] = sh{u}_{k}")
+            emit(f"shader_out{u}[i, {k}] = sh{u}_{k}")
         have_sh.add(u)
         if op in ("OFFSET_TEXTURE_2D_SCALE", "OFFSET_TEXTURE_RECTANGLE_SCALE"):
             emit(f"sc{u} = offset_scale_factor(params[{u}, 5], params[{u}, 4], sh{p.previous}_2)")
             rg = [f"sc{u} * sh{u}_0", f"sc{u} * sh{u}_1", f"sc{u} * sh{u}_2", f"sh{u}_3"]
         if p.rgba and rg is not None:
             for k in range(4):
-                emit(f"rgba_out[{u}, i, {k}] = {rg[k]}")
+                emit(f"rgba_out{u}[i, {k}] = {rg[k]}")
     if not body:
         body.append("pass")
     L += ["        " + line for line in body]
@@ -170,7 +182,8 @@ def kernel_source(plans) -> tuple[str, list]:
 
 
 def compile_plan(plans):
-    """The njit-ed kernel for ``plans`` (cached in memory by the plan) and its fetch units."""
+    """``(kernel, fetch units, source, writes)`` for ``plans``, cached in memory by the plan
+    (``writes``: see :func:`_writes`)."""
     key = tuple(plans)
     hit = _CACHE.get(key)
     if hit is not None:
@@ -186,8 +199,28 @@ def compile_plan(plans):
     env = dict(_OPS, np=np, F0=ops.F0, F1=ops.F1, FNAN=np.float32(np.nan),
                sample=kernels.sample)
     kern = jit_generated(src, "ts_kernel", env, "ts", f"<ts kernel {len(_CACHE)}>", **_JIT)
-    _CACHE[key] = (kern, fetch_units, src)
+    _CACHE[key] = (kern, fetch_units, src, _writes(src, len(plans)))
     return _CACHE[key]
+
+
+def _writes(src: str, units: int) -> dict:
+    """What the kernel stores, per kind, as sets of units: ``"shader"`` all four components of
+    ``shader_out{u}``, ``"dot"`` only component 0 (a DOT_PRODUCT result), ``"rgba"`` all of
+    ``rgba_out{u}``, ``"tc"`` / ``"lods"`` the inputs it reads. Every store in the loop body is
+    unconditional (culling only clears ``keep``), so a unit listed is written for every lane."""
+    out = {k: set() for k in ("shader", "dot", "rgba", "tc", "lods")}
+    for u in range(units):
+        if f"shader_out{u}[i, 3] =" in src:
+            out["shader"].add(u)
+        elif f"shader_out{u}[i, 0] =" in src:
+            out["dot"].add(u)
+        if f"rgba_out{u}[i, 3] =" in src:
+            out["rgba"].add(u)
+        if f"tc{u}[i," in src:
+            out["tc"].add(u)
+        if f"lods{u}[i]" in src:
+            out["lods"].add(u)
+    return out
 
 
 def cache_info() -> int:

@@ -133,16 +133,13 @@ class TextureShader:
             break
         if n is None:
             n = 0 if depth is None else np.asarray(depth).shape[0]
-        tc = np.empty((units, n, 4), np.float32)
-        tc[:] = np.array([0, 0, 0, 1], np.float32)
+        coords = {}
         for u, v in texcoords.items():
             v = np.asarray(v, np.float32)
             if v.shape != (n, 4):
                 raise ValueError(f"texcoords[{u}] must have shape ({n}, 4), got {v.shape}")
-            tc[int(u)] = v
-        lod = np.full((units, n), np.nan, np.float32)
-        for u, v in (lods or {}).items():
-            lod[int(u)] = np.asarray(v, np.float32)
+            coords[int(u)] = v
+        lods = {int(u): np.asarray(v, np.float32) for u, v in (lods or {}).items()}
         infos = analyse(self.program, textures)
         plans = build_plan(self.program, infos, outputs)
         params = params_array(self.program)
@@ -151,6 +148,13 @@ class TextureShader:
         texenv = tuple(_texenv_format(i) for i in infos)
         in_depth = None if depth is None else np.asarray(depth, np.float32)
         if record or engine == "numpy":
+            tc = np.empty((units, n, 4), np.float32)
+            tc[:] = np.array([0, 0, 0, 1], np.float32)
+            for u, v in coords.items():
+                tc[u] = v
+            lod = np.full((units, n), np.nan, np.float32)
+            for u, v in lods.items():
+                lod[u] = v
             res = execute(plans, params, list(tc), textures, list(lod), depth, self.depth_range, record)
             rgba = {u: res["rgba"].get(u, np.zeros((n, 4), np.float32)) for u in want}
             new_depth = res["depth"] if res["depth"] is not None else in_depth
@@ -160,20 +164,48 @@ class TextureShader:
             raise ValueError(f"engine must be 'numpy' or 'numba', got {engine!r}")
         from .compiler import compile_plan
 
-        kern, fetch_units, _ = compile_plan(plans)
+        kern, fetch_units, _, writes = compile_plan(plans)
         keep = np.ones(n, bool)
         has_dr = any(p.operation == "DOT_PRODUCT_DEPTH_REPLACE" for p in plans)
         depth_out = np.zeros(n if has_dr else 0, np.float32)
-        rgba_out = np.zeros((units, n, 4), np.float32)
-        shader_out = np.zeros((units, n, 4), np.float32)
+        # Only what the kernel reads or writes is passed at full size (the rest: no rows);
+        # results it writes on every lane need no clearing.
+        none4 = np.empty((0, 4), np.float32)
+        tcs, lds, shs, rgs = [], [], [], []
+        for u in range(units):
+            if u not in writes["tc"]:
+                tcs.append(none4)
+            elif u in coords:
+                tcs.append(np.ascontiguousarray(coords[u]))
+            else:
+                tcs.append(np.tile(np.array([0, 0, 0, 1], np.float32), (n, 1)))
+            if u not in writes["lods"]:
+                lds.append(none4[:, 0])
+            elif u in lods:
+                lds.append(np.ascontiguousarray(lods[u]))
+            else:
+                lds.append(np.full(n, np.nan, np.float32))
+            if u in writes["shader"]:
+                shs.append(np.empty((n, 4), np.float32))
+            elif u in writes["dot"]:
+                shs.append(np.zeros((n, 4), np.float32))
+            else:
+                shs.append(none4)
+            if u in writes["rgba"]:
+                rgs.append(np.empty((n, 4), np.float32))
+            elif u in want:
+                rgs.append(np.zeros((n, 4), np.float32))   # (0,0,0,0): no RGBA result
+            else:
+                rgs.append(none4)
         args = []
         for u in fetch_units:
             pk = textures[u].packed()
             args += [pk.texels, pk.levels, pk.iparams, pk.fparams]
         lo, hi = np.float32(min(self.depth_range)), np.float32(max(self.depth_range))
-        kern(tc, lod, params, lo, hi, keep, depth_out, rgba_out, shader_out, *args)
-        rgba = {u: rgba_out[u] for u in want}
-        shader = {p.unit: shader_out[p.unit] for p in plans
+        kern(n, params, lo, hi, keep, depth_out, *tcs, *lds, *shs, *rgs, *args)
+        rgba = {u: rgs[u] for u in want}
+        shader = {p.unit: (shs[p.unit] if shs[p.unit].shape[0] == n else
+                           np.zeros((n, 4), np.float32)) for p in plans
                   if p.fetch or p.operation == "PASS_THROUGH"
                   or (p.operation == "DOT_PRODUCT" and p.dot)}
         return TextureShaderResult(rgba, shader, keep, depth_out if has_dr else in_depth,

@@ -104,21 +104,34 @@ def fresh_state(monkeypatch):
     kc._reset_for_tests()
 
 
+def _same_version(cache: str, c: float, first: dict) -> dict:
+    """Run the child again; if gpuemu's code changed in between (a new version directory,
+    as when someone edits the checkout meanwhile), start over in a fresh directory."""
+    for attempt in range(3):
+        second = _child(cache, c)
+        if second["dir"] == first["dir"]:
+            return first, second
+        cache = cache + "x"
+        first = _child(cache, c)
+    pytest.skip("gpuemu's sources kept changing during the test")
+
+
 def test_second_process_loads_the_kernel_and_a_new_constant_is_a_new_kernel(tmp_path):
     cache = str(tmp_path / "c")
     first = _child(cache, 0.5)
     assert first["out"] == [1.5, 3.0, -2.5]          # x + 0.5, exact in float32
     assert (first["hits"], first["misses"]) == (0, 1)
     assert first["dir"].startswith(cache + os.sep + "v")
-    second = _child(cache, 0.5)
+    first, second = _same_version(cache, 0.5, first)
     assert (second["hits"], second["misses"]) == (1, 0)
     assert second["out"] == first["out"]
     # The same source with another value of the global C must not reuse the kernel.
-    third = _child(cache, 0.25)
+    third = _child(os.path.dirname(first["dir"]), 0.25)
     assert third["out"] == [1.25, 2.75, -2.75]
-    assert third["misses"] == 1
-    gen = sorted(os.listdir(os.path.join(first["dir"], "generated")))
-    assert len(gen) == 2 and all(g.startswith("test_") and g.endswith(".py") for g in gen)
+    assert (third["hits"], third["misses"]) == (0, 1)
+    if third["dir"] == first["dir"]:
+        gen = sorted(os.listdir(os.path.join(first["dir"], "generated")))
+        assert len(gen) == 2 and all(g.startswith("test_") and g.endswith(".py") for g in gen)
 
 
 def test_two_processes_at_once_then_a_third_hits(tmp_path):
@@ -132,7 +145,8 @@ def test_two_processes_at_once_then_a_third_hits(tmp_path):
     assert all(p.returncode == 0 for p in procs), [o[1] for o in outs]
     for out, _ in outs:
         assert json.loads(out.strip().splitlines()[-1])["out"] == [1.5, 3.0, -2.5]
-    third = _child(cache, 0.5)
+    first = json.loads(outs[0][0].strip().splitlines()[-1])
+    _, third = _same_version(cache, 0.5, first)
     assert (third["hits"], third["misses"]) == (1, 0)
     leftovers = [f for _, _, fs in os.walk(cache) for f in fs if ".tmp" in f]
     assert leftovers == []
@@ -148,7 +162,7 @@ def test_damaged_cache_file_is_a_miss(tmp_path):
                     fh.write(b"not a pickle")
     again = _child(cache, 0.5)
     assert again["out"] == [1.5, 3.0, -2.5]
-    assert again["misses"] == 1
+    assert again["misses"] == 1 and again["hits"] == 0
 
 
 @pytest.mark.skipif(os.name != "posix" or os.geteuid() == 0,

@@ -25,13 +25,13 @@ def test_source_leaves_out_unused_work():
     tex = {0: make_min_texture(8, gl.NEAREST), 3: ramp_3d(4)}
     src, fetch_units = kernel_source(_plans(sh, tex, outputs=[3]))
     assert fetch_units == [0, 3]
-    assert "rgba_out[0," not in src and "rgba_out[3, i, 0]" in src
+    assert "rgba_out0[" not in src and "rgba_out3[i, 0]" in src
     # unit 3's table inconsistent (2D texture on a 3D op): no fetch code for unit 3
     src2, units2 = kernel_source(_plans(sh, {0: make_min_texture(8, gl.NEAREST), 3: ramp_2d(4)}, [3]))
     assert units2 == [] and "sample(" not in src2 and "dot3" not in src2  # unit 0 and the dots are dead too
     # NONE stages emit nothing
     src3, _ = kernel_source(_plans(assemble("!!TS1.0 nop(); nop();"), {}))
-    assert "pass" in src3 and "tc[" not in src3
+    assert "pass" in src3 and "tc0[" not in src3 and "tc1[" not in src3
 
 
 def test_cache_key_is_the_plan_not_the_data():
