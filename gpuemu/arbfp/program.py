@@ -186,7 +186,10 @@ def state_vector(name: str, state: dict | None = None) -> np.ndarray:
         if prop == "spot.direction":
             return np.array([0.0, 0.0, -1.0, -1.0])
         if prop == "half":
-            p = state_vector(f"light[{i}].position", state)[:3]
+            # P: the unit vector from the eye (0, 0, 0, 1) to the light's eye-space position
+            # (2.13.1: its direction for w = 0, else the point xyz / w)
+            pos = state_vector(f"light[{i}].position", state)
+            p = pos[:3] / pos[3] if pos[3] != 0 else pos[:3]
             if np.linalg.norm(p) > 0:
                 p = p / np.linalg.norm(p)
             h = p + np.array([0.0, 0.0, 1.0])
