@@ -31,6 +31,7 @@ from . import gl
 from .arb_program_state import ArbFragmentProgramMixin
 from .errors import GLError
 from .pipeline import geometry, raster
+from .pipeline.clip_lines import LINE_MODES
 from .pipeline.fragments import Fragments
 from .pipeline.transform import MatrixStacks, frustum, inverse, ortho, rotate, scale, translate, \
     transform_points
@@ -173,17 +174,21 @@ class _Attribs:
     """The 16 attribute streams of a batch of n vertices: arrays where they vary, the current
     value (broadcast, never copied) where they do not."""
 
-    def __init__(self, n: int, current: np.ndarray, arrays: dict[int, np.ndarray]) -> None:
+    def __init__(self, n: int, current: np.ndarray, arrays: dict[int, np.ndarray],
+                 edge: np.ndarray | None = None) -> None:
         self.n = int(n)
         self.current = current.copy()
         self.arrays = arrays
+        #: bool (n,) edge flags (§2.6.2), or None: every edge is a boundary edge.
+        self.edge = edge
 
     def __getitem__(self, i: int) -> np.ndarray:
         a = self.arrays.get(i)
         return np.broadcast_to(self.current[i], (self.n, 4)) if a is None else a
 
     def take(self, idx: np.ndarray) -> "_Attribs":
-        return _Attribs(idx.size, self.current, {k: v[idx] for k, v in self.arrays.items()})
+        return _Attribs(idx.size, self.current, {k: v[idx] for k, v in self.arrays.items()},
+                        None if self.edge is None else self.edge[idx])
 
 
 @dataclass
@@ -860,15 +865,12 @@ class Context(ArbFragmentProgramMixin):
     # ================================================================== immediate mode
     @_gl_command
     def Begin(self, mode: int) -> None:
-        if mode in (gl.POINTS, gl.LINES, gl.LINE_STRIP, gl.LINE_LOOP):
-            raise NotImplementedError(
-                f"Begin({_enum_name(mode)}): points and lines are not rasterized by this "
-                "emulator (docs/pipeline.md)")
-        if mode not in geometry.TRIANGLE_MODES:
+        if mode not in geometry.TRIANGLE_MODES and mode != gl.POINTS and mode not in LINE_MODES:
             raise GLError(gl.INVALID_ENUM, f"Begin: {_enum_name(mode)} is not a primitive mode")
         self._in_begin = True
         self._begin_mode = mode
         self._begin_rows = []
+        self._begin_edges = []
 
     @_gl_command
     @_inside_begin
@@ -877,16 +879,20 @@ class Context(ArbFragmentProgramMixin):
             raise GLError(gl.INVALID_OPERATION, "End without Begin")
         self._in_begin = False
         mode, rows = self._begin_mode, self._begin_rows
+        edges = np.asarray(self._begin_edges, bool)
         self._begin_rows = []
+        self._begin_edges = []
         if rows:
             stacked = np.stack(rows, axis=1)          # (16, N, 4)
             self._draw(mode, _Attribs(stacked.shape[1], self.current,
-                                      {i: stacked[i] for i in range(NUM_ATTRIBS)}), None)
+                                      {i: stacked[i] for i in range(NUM_ATTRIBS)},
+                                      None if edges.all() else edges), None)
 
     def _provoke(self) -> None:
         """Writing attribute 0 provokes a vertex (VP §2.14.1.8, FAITHFULNESS 31)."""
         if self._in_begin:
             self._begin_rows.append(self.current.copy())
+            self._begin_edges.append(self.edge_flag)
         # Outside Begin/End a vertex has no effect on rendering (§2.6.3: undefined); we
         # keep the current position updated and draw nothing.
 
@@ -1162,6 +1168,8 @@ class Context(ArbFragmentProgramMixin):
     def _client_state(self, array: int, on: bool) -> None:
         if array in self.arrays:
             self.arrays[array].enabled = on
+        elif array == gl.EDGE_FLAG_ARRAY:
+            self.edge_flag_array.enabled = on
         elif array == gl.TEXTURE_COORD_ARRAY:
             self.texcoord_arrays[self.client_active_texture].enabled = on
         else:
@@ -1258,7 +1266,16 @@ class Context(ArbFragmentProgramMixin):
             return _Attribs(0, self.current, {})   # no vertex array: nothing provoked (§2.8)
         # The last element leaves its values as the current ones (GL leaves them
         # indeterminate; we keep the current values unchanged).
-        return _Attribs(n, self.current, arrays)
+        edge = None
+        ef = self.edge_flag_array
+        if ef.enabled and ef.pointer is not None:
+            # EdgeFlagPointer: one boolean byte per element at the given stride (§2.8).
+            buf = np.ascontiguousarray(ef.pointer).reshape(-1).view(np.uint8)
+            offs = idx.astype(np.int64) * (ef.stride or 1)
+            if offs.size and int(offs.max()) >= buf.size:
+                raise GLError(gl.INVALID_OPERATION, "edge flag array element beyond the array")
+            edge = buf[offs] != 0
+        return _Attribs(n, self.current, arrays, edge)
 
     @_gl_command
     def DrawArrays(self, mode: int, first: int, count: int) -> None:
@@ -1293,10 +1310,7 @@ class Context(ArbFragmentProgramMixin):
         self.DrawElements.__wrapped__(self, mode, count, type, indices)
 
     def _check_mode(self, mode, what) -> None:
-        if mode in (gl.POINTS, gl.LINES, gl.LINE_STRIP, gl.LINE_LOOP):
-            raise NotImplementedError(f"{what}({_enum_name(mode)}): points and lines are not "
-                                      "rasterized by this emulator (docs/pipeline.md)")
-        if mode not in geometry.TRIANGLE_MODES:
+        if mode not in geometry.TRIANGLE_MODES and mode != gl.POINTS and mode not in LINE_MODES:
             raise GLError(gl.INVALID_ENUM, f"{what}: {_enum_name(mode)} is not a primitive mode")
 
     # ================================================================== NV_vertex_program
@@ -1990,7 +2004,8 @@ class Context(ArbFragmentProgramMixin):
     def draw(self, mode: int, position: np.ndarray, *, color: np.ndarray | None = None,
              secondary_color: np.ndarray | None = None, texcoord: dict | None = None,
              attribs: dict | None = None, fog_coord: np.ndarray | None = None,
-             indices: np.ndarray | None = None) -> DrawStats:
+             indices: np.ndarray | None = None,
+             edge_flag: np.ndarray | None = None) -> DrawStats:
         """Draw whole NumPy arrays at once (the Pythonic layer over DrawArrays/DrawElements).
 
         Parameters
@@ -2005,6 +2020,9 @@ class Context(ArbFragmentProgramMixin):
         fog_coord : float (N,), optional
         indices : int (M,), optional
             Draw these elements (DrawElements) instead of 0..N-1.
+        edge_flag : bool (N,), optional
+            Edge flags (EdgeFlagPointer): False marks the edge starting at a vertex as
+            non-boundary for PolygonMode LINE / POINT (§2.6.2).
 
         Returns
         -------
@@ -2014,9 +2032,7 @@ class Context(ArbFragmentProgramMixin):
         if self._in_begin:
             self._record(GLError(gl.INVALID_OPERATION, "draw between Begin and End"))
             return DrawStats()
-        if mode in (gl.POINTS, gl.LINES, gl.LINE_STRIP, gl.LINE_LOOP):
-            self._check_mode(mode, "draw")   # NotImplementedError for points and lines
-        if mode not in geometry.TRIANGLE_MODES:
+        if mode not in geometry.TRIANGLE_MODES and mode != gl.POINTS and mode not in LINE_MODES:
             raise ValueError(f"draw: {_enum_name(mode)} is not a primitive mode")
         pos = np.asarray(position, np.float32)
         if pos.ndim != 2 or not 1 <= pos.shape[1] <= 4:
@@ -2048,7 +2064,12 @@ class Context(ArbFragmentProgramMixin):
             put(A_TEX0 + int(u), tc, f"texcoord[{u}]")
         for i, v in (attribs or {}).items():
             put(int(i), v, f"attribs[{i}]")
-        attr = _Attribs(n, self.current, arrays)
+        edge = None
+        if edge_flag is not None:
+            edge = np.asarray(edge_flag, bool).reshape(-1)
+            if edge.shape != (n,):
+                raise ValueError(f"draw: edge_flag must have shape ({n},), got {edge.shape}")
+        attr = _Attribs(n, self.current, arrays, edge)
         try:
             if indices is None:
                 self._draw(mode, attr, None)
@@ -2103,23 +2124,12 @@ class Context(ArbFragmentProgramMixin):
         out["FOGC"] = fogc
         return out
 
-    def _draw(self, mode: int, attribs: _Attribs, elements: np.ndarray | None) -> None:
-        st = DrawStats()
-        if gl.FRAGMENT_PROGRAM_ARB in self.enables and self._arb_fragment_configuration() is None:
-            # ARBfp 2.14.1: drawing with fragment program mode on and no valid program.
-            self._record(GLError(gl.INVALID_OPERATION, "draw: FRAGMENT_PROGRAM_ARB is enabled "
-                                 "but the bound program object holds no valid program"))
-            self._finish_draw(st)
-            return
+    def _vertex_attributes(self, attribs: _Attribs, n_run: int, st: DrawStats, t0: float,
+                           extra=()) -> dict:
+        """The vertex stage of a draw and the per-vertex attributes the fragment stage reads:
+        clip coordinates, colors clamped to [0, 1] (before clipping and interpolation), fog
+        coordinate, texture coordinates of the used units (plus ``extra`` outputs)."""
         sec = st.seconds
-        t0 = time.perf_counter()
-        n_run = attribs.n
-        count = n_run if elements is None else elements.size
-        asm = geometry.assemble(mode, count)
-        st.primitives = asm.n_primitives
-        if asm.tris.shape[0] == 0 or n_run == 0:
-            self._finish_draw(st)
-            return
         vp_mode = self._vp_enabled()
         two_side = vp_mode and gl.VERTEX_PROGRAM_TWO_SIDE_NV in self.enables
         used_tex = self._used_tex_units()
@@ -2131,7 +2141,7 @@ class Context(ArbFragmentProgramMixin):
         cols = ["COL0"] + (["COL1"] if need_sec else [])
         names = cols + (["BFC" + c[3] for c in cols] if two_side else []) + \
             (["FOGC"] if need_fog else []) + [f"TEX{u}" for u in used_tex]
-        out = self._vertex_stage(attribs, ["HPOS"] + names)
+        out = self._vertex_stage(attribs, ["HPOS"] + names + list(extra))
         st.vertices = n_run
         t1 = time.perf_counter()
         sec["vertex"] = t1 - t0
@@ -2152,6 +2162,39 @@ class Context(ArbFragmentProgramMixin):
             if k in ("COL0", "COL1", "BFC0", "BFC1"):
                 v = np.clip(v, 0.0, 1.0).astype(np.float32)   # clamp before interpolation
             vattrs[k] = v
+        return dict(vp_mode=vp_mode, two_side=two_side, used_tex=used_tex, shader=shader,
+                    cols=cols, names=names, vattrs=vattrs, clip=clip, need_fog=need_fog,
+                    out=out, t1=t1)
+
+    def _draw(self, mode: int, attribs: _Attribs, elements: np.ndarray | None) -> None:
+        st = DrawStats()
+        if gl.FRAGMENT_PROGRAM_ARB in self.enables and self._arb_fragment_configuration() is None:
+            # ARBfp 2.14.1: drawing with fragment program mode on and no valid program.
+            self._record(GLError(gl.INVALID_OPERATION, "draw: FRAGMENT_PROGRAM_ARB is enabled "
+                                 "but the bound program object holds no valid program"))
+            self._finish_draw(st)
+            return
+        sec = st.seconds
+        t0 = time.perf_counter()
+        n_run = attribs.n
+        count = n_run if elements is None else elements.size
+        if mode == gl.POINTS or mode in LINE_MODES:
+            self._draw_points_lines(st, mode, attribs, elements, t0)
+            return
+        asm = geometry.assemble(mode, count)
+        st.primitives = asm.n_primitives
+        if asm.tris.shape[0] == 0 or n_run == 0:
+            self._finish_draw(st)
+            return
+        vs = self._vertex_attributes(attribs, n_run, st, t0)
+        vp_mode, two_side, used_tex, shader, cols, names, vattrs, clip, need_fog = (
+            vs["vp_mode"], vs["two_side"], vs["used_tex"], vs["shader"], vs["cols"],
+            vs["names"], vs["vattrs"], vs["clip"], vs["need_fog"])
+        sec = st.seconds
+        t1 = vs["t1"]
+        pm = self.polygon_mode
+        poly_mode = pm[gl.FRONT] != gl.FILL or pm[gl.BACK] != gl.FILL
+        vertex_rows = (clip, dict(vattrs)) if poly_mode else None
         tris = asm.tris if elements is None else elements[asm.tris]
         prim = asm.prim
         if self.shade_model == gl.FLAT:
@@ -2184,6 +2227,11 @@ class Context(ArbFragmentProgramMixin):
             st.culled = 0
         keep_t = alive[prim]
         tris, prim = tris[keep_t], prim[keep_t]
+        poly_batches = []
+        if poly_mode:
+            tris, prim, poly_batches = self._polygon_mode_split(
+                st, mode, asm, attribs, elements, vertex_rows, vs, front, alive, xw, yw, zw,
+                tris, prim)
         t2 = time.perf_counter()
         sec["geometry"] = t2 - t1
 
@@ -2193,10 +2241,10 @@ class Context(ArbFragmentProgramMixin):
         r = raster.rasterize(xw[tris], yw[tris], self.width, self.height,
                              subpixel_bits=self.subpixel_bits, engine=self.engine,
                              bounds=(vx, vy, vx + vw, vy + vh))
-        st.fragments = len(r)
+        st.fragments = len(r) + sum(len(f) for f, _ in poly_batches)
         t3 = time.perf_counter()
         sec["raster"] = t3 - t2
-        if len(r) == 0:
+        if len(r) == 0 and not st.fragments:
             self._finish_draw(st)
             return
 
@@ -2220,10 +2268,13 @@ class Context(ArbFragmentProgramMixin):
         # Fragments the early depth test removes before shading (a boolean mask, set below);
         # lod_for must then answer for the surviving fragments only.
         early_keep = []
+        merged = []      # set when PolygonMode LINE / POINT fragments join the batch
 
         def lod_for(unit, texture):
             tv = tex_at.get(unit)
             lam = None if tv is None else self._texture_lod(texture, r, tri_inv_w, tv)
+            if lam is not None and merged:
+                lam = merged[0](lam, texture)
             return lam[early_keep[0]] if (lam is not None and early_keep) else lam
 
         bound = self._bound_textures(lod_for)
@@ -2241,9 +2292,335 @@ class Context(ArbFragmentProgramMixin):
         z = raster.interpolate_depth(r.bary, r.tri, zw[tris]) if need_z else \
             np.zeros(len(r), np.float32)
         frags = Fragments(r.x, r.y, z, frag_prim.astype(np.int32), ff, attrs, lod)
+        depth_offset = None
+        if need_z and self.polygon_offset.fill:
+            depth_offset = self._polygon_offset(xw, yw, zw, tris)[r.tri]
+        if poly_batches:
+            frags, depth_offset = self._merge_polygon_batches(frags, depth_offset, poly_batches,
+                                                              bound, merged)
         t4 = time.perf_counter()
         sec["interpolate"] = t4 - t3
 
+        self._fragment_stage(st, frags, shader, bound, vp_mode, early_keep, t4,
+                             depth_offset=depth_offset)
+
+    # ---------------------------------------------------------------- polygon modes
+    def _max_depth_slope(self, xw, yw, zw, tris) -> np.ndarray:
+        """m of eq. 3.8, max(|dz/dx|, |dz/dy|), per triangle from its window coordinates in
+        float64, float64 (T,) (0 for a degenerate triangle, which has no fragments)."""
+        x = xw[tris].astype(np.float64)
+        y = yw[tris].astype(np.float64)
+        z = zw[tris].astype(np.float64)
+        x1, x2 = x[:, 1] - x[:, 0], x[:, 2] - x[:, 0]
+        y1, y2 = y[:, 1] - y[:, 0], y[:, 2] - y[:, 0]
+        z1, z2 = z[:, 1] - z[:, 0], z[:, 2] - z[:, 0]
+        area = x1 * y2 - x2 * y1
+        safe = np.where(area != 0, area, 1.0)
+        dzdx = np.where(area != 0, (z1 * y2 - z2 * y1) / safe, 0.0)
+        dzdy = np.where(area != 0, (z2 * x1 - z1 * x2) / safe, 0.0)
+        return np.maximum(np.abs(dzdx), np.abs(dzdy))
+
+    def _polygon_mode_split(self, st, mode, asm, attribs, elements, vertex_rows, vs, front,
+                            alive, xw, yw, zw, tris, prim):
+        """PolygonMode (§3.5.4): keep the triangles of FILL primitives and turn the boundary
+        edges (LINE) or boundary-edge start vertices (POINT) of the others into line or point
+        fragment batches. The polygons are clipped again with their edge flags (exactly, no
+        guard band): edges made by clipping are boundary edges (§2.11). Facing and culling
+        are those decided for the polygon as a whole."""
+        from .pipeline import clip_lines as cl
+
+        pm = self.polygon_mode
+        pmode = np.where(front, pm[gl.FRONT], pm[gl.BACK])
+        fill_t = pmode[prim] == gl.FILL
+        present = np.zeros(front.shape[0], bool)
+        present[prim] = True
+        todo = np.flatnonzero(present & alive & (pmode != gl.FILL))
+        # Polygon offset of LINE / POINT polygons: the largest m of their triangles (any
+        # value in the polygon's [min, max] is allowed, §3.5.5).
+        po = self.polygon_offset
+        m_prim = np.zeros(front.shape[0], np.float64)
+        if po.line or po.point:
+            np.maximum.at(m_prim, prim, self._max_depth_slope(xw, yw, zw, tris))
+        o_prim = m_prim * po.factor + self.depth_resolution * po.units
+        tris, prim = tris[fill_t], prim[fill_t]
+        if todo.size == 0:
+            return tris, prim, []
+        clip_v, vattrs_v = vertex_rows
+        names = [k for k in vs["names"] if not k.startswith("BFC")]
+        rows = np.concatenate([clip_v] + [vattrs_v[k] for k in names], axis=1)
+        count = attribs.n if elements is None else elements.size
+        rings = cl.polygon_rings(mode, count, asm.tris)
+        use_flags = attribs.edge is not None and cl.edge_flags_apply(mode)
+        prov = asm.provoking if elements is None else elements[asm.provoking]
+        col_slices = {k: slice(4 + 4 * i, 8 + 4 * i) for i, k in enumerate(names)}
+        out = {gl.LINE: ([], [], [], []), gl.POINT: ([], [], [], [])}   # rows, seg, prim
+        base = {gl.LINE: 0, gl.POINT: 0}
+        for j in todo:
+            ring = rings[j]
+            vr = ring if elements is None else elements[ring]
+            R = rows[vr].copy()
+            for k in ("COL0", "COL1"):
+                if k not in col_slices:
+                    continue
+                c = col_slices[k]
+                if vs["two_side"] and not front[j]:
+                    R[:, c] = vattrs_v["BFC" + k[3]][vr]
+                if self.shade_model == gl.FLAT:
+                    R[:, c] = (vattrs_v["BFC" + k[3]] if vs["two_side"] and not front[j]
+                               else vattrs_v[k])[prov[j]]
+            flags = attribs.edge[vr] if use_flags else np.ones(len(ring), bool)
+            cr, cf = cl.clip_polygon_edges(R, flags)
+            md = int(pmode[j])
+            rws, segs, prms, _ = out[md]
+            n = cr.shape[0]
+            if n < 3 and md == gl.LINE:
+                continue
+            b = base[md]
+            rws.append(cr)
+            k = np.flatnonzero(cf)
+            if md == gl.LINE:
+                segs.append(np.stack([b + k, b + (k + 1) % n], axis=1))
+            else:
+                segs.append(b + k)
+            prms.append(np.full(k.shape[0], j, np.int64))
+            base[md] = b + n
+        batches = []
+        for md, (rws, segs, prms, _) in out.items():
+            if not rws or not sum(len(p) for p in prms):
+                continue
+            V = np.concatenate(rws).astype(np.float32)
+            pj = np.concatenate(prms)
+            fake = dict(vs)
+            fake["clip"] = np.ascontiguousarray(V[:, :4])
+            fake["vattrs"] = {k: np.ascontiguousarray(V[:, col_slices[k]]) for k in names}
+            fake["out"] = {}
+            tmp = DrawStats()
+            if md == gl.LINE:
+                seg = np.concatenate(segs).astype(np.int64)
+                la = cl.LineAssembly(seg, pj, seg[:, 0])
+                f, off = self._line_fragments(tmp, fake, names, la, None, gl.LINES,
+                                              offset=o_prim[pj] if po.line else None,
+                                              prim_of_seg=pj)
+            else:
+                pts = np.concatenate(segs).astype(np.int64)
+                f, off = self._point_fragments(tmp, fake, names, pts, None,
+                                               offset=o_prim[pj] if po.point else None,
+                                               prim_of_point=pj)
+            f.front_facing = front[f.prim]
+            batches.append((f, off))
+        return tris, prim, batches
+
+    def _merge_polygon_batches(self, frags, depth_offset, batches, bound, merged):
+        """One batch in primitive order from the FILL fragments and the PolygonMode LINE /
+        POINT ones (stable: a primitive's fragments keep their order)."""
+        parts = [frags] + [f for f, _ in batches]
+        n = [len(p) for p in parts]
+        units = set().union(*(p.lod for p in parts))
+        shader = self.active_fragment_shader()
+        for p in parts[1:]:
+            const = self._constant_lod(bound, sorted(units), len(p), shader)
+            p.lod = {u: const.get(u, np.zeros(len(p), np.float32)) for u in units}
+        for p in parts[:1]:
+            p.lod = {u: p.lod.get(u, np.zeros(len(p), np.float32)) for u in units}
+        cat = lambda vals: np.concatenate(vals)  # noqa: E731
+        prim = cat([p.prim for p in parts])
+        order = np.argsort(prim, kind="stable")
+        attrs = {k: cat([p.attrs[k] for p in parts])[order] for k in frags.attrs}
+        lod = {u: cat([p.lod[u] for p in parts])[order] for u in units}
+        out = Fragments(cat([p.x for p in parts])[order], cat([p.y for p in parts])[order],
+                        cat([p.z for p in parts])[order], prim[order],
+                        cat([p.front_facing for p in parts])[order], attrs, lod)
+        offs = [depth_offset] + [o for _, o in batches]
+        off = None
+        if any(o is not None for o in offs):
+            off = cat([np.zeros(k) if o is None else o for o, k in zip(offs, n)])[order]
+        inv = np.empty_like(order)
+        inv[order] = np.arange(order.size)
+        fill_pos = inv[:n[0]]
+
+        def widen(lam, texture):
+            m = Context.MAX_TEXTURE_LOD_BIAS
+            full = np.full(order.size, np.float32(min(max(float(texture.lod_bias), -m), m)),
+                           np.float32)
+            full[fill_pos] = lam
+            return full
+
+        merged.append(widen)
+        return out, off
+
+    # ---------------------------------------------------------------- points and lines
+    def _check_smooth(self, cap: int, what: str) -> None:
+        if cap in self.enables:
+            raise NotImplementedError(f"{what} antialiasing ({_enum_name(cap)}) is not "
+                                      "emulated (docs/pipeline.md); disable it")
+
+    def _point_widths(self, out: dict, rows: np.ndarray) -> np.ndarray:
+        """Widths of the points at vertex rows ``rows`` (§3.3.1): PointSize, or o[PSIZ].x in
+        vertex-program mode with VERTEX_PROGRAM_POINT_SIZE_NV."""
+        from .pipeline.points import point_width
+        if self._vp_enabled() and gl.VERTEX_PROGRAM_POINT_SIZE_NV in self.enables:
+            ps = out.get("PSIZ")
+            size = np.ones(rows.shape[0]) if ps is None else ps[rows, 0].astype(np.float64)
+        else:
+            size = np.full(rows.shape[0], self.point_size)
+        return point_width(size, self.MAX_POINT_SIZE)
+
+    def _constant_lod(self, bound, used_tex, n: int, shader) -> dict:
+        """lambda' of points and lines: rho = 1 (§3.8.8 for points), so lambda' is the clamped
+        TEXTURE_LOD_BIAS; rectangle and cube-map textures get none (lambda = 0)."""
+        lod = {}
+        if shader is not None:
+            return lod
+        m = Context.MAX_TEXTURE_LOD_BIAS
+        for u in used_tex:
+            tex = bound.get(u)
+            if tex is None or getattr(tex, "rect", False) or getattr(tex, "cube", False):
+                continue
+            lod[u] = np.full(n, np.float32(min(max(float(tex.lod_bias), -m), m)), np.float32)
+        return lod
+
+    def _draw_points_lines(self, st: DrawStats, mode: int, attribs: _Attribs,
+                           elements: np.ndarray | None, t0: float) -> None:
+        """A POINTS, LINES, LINE_STRIP or LINE_LOOP draw (§2.6.1, §2.11, §3.3, §3.4)."""
+        from .pipeline import clip_lines as cl
+
+        n_run = attribs.n
+        count = n_run if elements is None else elements.size
+        if mode == gl.POINTS:
+            self._check_smooth(gl.POINT_SMOOTH, "point")
+            pts = cl.assemble_points(count)
+            st.primitives = int(pts.shape[0])
+        else:
+            self._check_smooth(gl.LINE_SMOOTH, "line")
+            asm = cl.assemble_lines(mode, count)
+            st.primitives = 1 if mode != gl.LINES and asm.seg.shape[0] else \
+                int(asm.seg.shape[0])
+        if st.primitives == 0 or n_run == 0:
+            self._finish_draw(st)
+            return
+        extra = ("PSIZ",) if mode == gl.POINTS else ()
+        vs = self._vertex_attributes(attribs, n_run, st, t0, extra)
+        names, vattrs, clip = vs["names"], vs["vattrs"], vs["clip"]
+        sec = st.seconds
+        t1 = vs["t1"]
+        # Points and lines are never back facing: two-sided color keeps COL0 / COL1.
+        names = [k for k in names if not k.startswith("BFC")]
+        if mode == gl.POINTS:
+            frags, depth_offset = self._point_fragments(st, vs, names, pts, elements)
+        else:
+            frags, depth_offset = self._line_fragments(st, vs, names, asm, elements, mode)
+        t4 = time.perf_counter()
+        sec["geometry"] = sec["raster"] = 0.0
+        sec["interpolate"] = t4 - t1
+        st.fragments = len(frags)
+        if len(frags) == 0:
+            self._finish_draw(st)
+            return
+        bound = self._bound_textures(lambda unit, texture: None)
+        frags.lod.update(self._constant_lod(bound, vs["used_tex"], len(frags), vs["shader"]))
+        self._fragment_stage(st, frags, vs["shader"], bound, vs["vp_mode"], [], t4,
+                             depth_offset=depth_offset)
+
+    def _point_fragments(self, st, vs, names, pts, elements, offset=None, prim_of_point=None):
+        """Clip, window-transform and rasterize points at sequence positions ``pts``;
+        ``offset`` (float64 per point) is a polygon offset for PolygonMode POINT."""
+        from .pipeline import clip_lines as cl
+        from .pipeline.points import rasterize_points
+
+        rows = pts if elements is None else elements[pts]
+        clip = vs["clip"]
+        keep = cl.inside_volume(clip[rows])
+        st.clipped = int(keep.size - np.count_nonzero(keep))
+        rows = rows[keep]
+        prim = np.flatnonzero(keep) if prim_of_point is None else \
+            np.asarray(prim_of_point)[keep]
+        xw, yw, zw, _ = geometry.window_transform(clip[rows], self.viewport, self.depth_range)
+        width = self._point_widths(vs["out"], rows)
+        pf = rasterize_points(xw, yw, width, (self.width, self.height),
+                              subpixel_bits=self.subpixel_bits, engine=self.engine)
+        sel = rows[pf.point]
+        attrs = {k: np.ascontiguousarray(vs["vattrs"][k][sel]) for k in names}
+        z = np.clip(zw[pf.point].astype(np.float64), 0.0, 1.0).astype(np.float32)
+        frags = Fragments(pf.x.astype(np.int32), pf.y.astype(np.int32), z,
+                          prim[pf.point].astype(np.int32), np.ones(len(pf), bool), attrs, {})
+        depth_offset = None if offset is None else np.asarray(offset, np.float64)[keep][pf.point]
+        return frags, depth_offset
+
+    def _line_fragments(self, st, vs, names, asm, elements, mode, offset=None,
+                        prim_of_seg=None):
+        """Clip, window-transform, rasterize (diamond exit, width, stipple) and interpolate
+        line segments; ``offset`` (float64 per segment) is a polygon offset for PolygonMode
+        LINE, ``prim_of_seg`` the primitive number of each segment (default: LINES numbers
+        its segments, strips and loops are one primitive)."""
+        from .pipeline import clip_lines as cl
+        from .pipeline.lines import line_parameter, rasterize_lines, stipple_counters, \
+            stipple_mask
+
+        seg = asm.seg if elements is None else elements[asm.seg]
+        vattrs = vs["vattrs"]
+        flat = self.shade_model == gl.FLAT
+        prov = None if not flat else (asm.provoking if elements is None
+                                      else elements[asm.provoking])
+        blocks = [vs["clip"]] + [vattrs[k] for k in names]
+        rows = np.concatenate(blocks, axis=1).astype(np.float32)
+        ra, rb = rows[seg[:, 0]], rows[seg[:, 1]]
+        if flat:
+            # Flat shading: both ends take the provoking vertex's colors (Table 2.9).
+            for i, k in enumerate(names):
+                if k in ("COL0", "COL1"):
+                    c = slice(4 + 4 * i, 8 + 4 * i)
+                    ra[:, c] = rows[prov, c]
+                    rb[:, c] = rows[prov, c]
+        keep, ra, rb, clipped = cl.clip_lines(ra, rb)
+        st.clipped = int(np.count_nonzero(clipped))
+        st.culled = 0
+        ks = np.flatnonzero(keep)
+        ra, rb = ra[ks], rb[ks]
+        group = asm.group[ks]
+        if prim_of_seg is None:
+            prim_of_seg = ks if mode == gl.LINES else np.zeros(ks.shape[0], np.int64)
+        else:
+            prim_of_seg = np.asarray(prim_of_seg)[ks]
+        ends = np.concatenate([ra[:, None, :4], rb[:, None, :4]], axis=1).reshape(-1, 4)
+        xw, yw, zw, inv_w = geometry.window_transform(ends, self.viewport, self.depth_range)
+        xw, yw, zw, inv_w = (v.reshape(-1, 2) for v in (xw, yw, zw, inv_w))
+        width = int(max(1.0, np.floor(min(self.line_width, self.MAX_LINE_WIDTH) + 0.5)))
+        lf = rasterize_lines(xw, yw, width, subpixel_bits=self.subpixel_bits,
+                             engine=self.engine)
+        live = (lf.x >= 0) & (lf.x < self.width) & (lf.y >= 0) & (lf.y < self.height)
+        if gl.LINE_STIPPLE in self.enables:
+            r, pattern = self.line_stipple
+            s0 = stipple_counters(lf.count, group)
+            live &= stipple_mask(s0[lf.seg] + lf.k, r, pattern)
+        t = line_parameter(lf, self.subpixel_bits)[live]
+        sg = lf.seg[live]
+        bary = np.zeros((t.shape[0], 3), np.float64)
+        bary[:, 0] = 1.0 - t
+        bary[:, 1] = t
+        iw = np.ones((ks.shape[0], 3), np.float64)
+        iw[:, :2] = inv_w
+        pw = raster.perspective_weights(bary, sg, iw, self.engine)
+        attrs = {}
+        for i, k in enumerate(names):
+            vals = np.zeros((ks.shape[0], 3, 4), np.float32)
+            vals[:, 0] = ra[:, 4 + 4 * i:8 + 4 * i]
+            vals[:, 1] = rb[:, 4 + 4 * i:8 + 4 * i]
+            attrs[k] = raster.interpolate_weighted(pw, sg, vals, self.engine)
+        z3 = np.zeros((ks.shape[0], 3), np.float32)
+        z3[:, :2] = zw
+        z = raster.interpolate_depth(bary, sg, z3)
+        frags = Fragments(lf.x[live].astype(np.int32), lf.y[live].astype(np.int32), z,
+                          prim_of_seg[sg].astype(np.int32), np.ones(sg.shape[0], bool),
+                          attrs, {})
+        depth_offset = None if offset is None else np.asarray(offset, np.float64)[ks][sg]
+        return frags, depth_offset
+
+    def _fragment_stage(self, st: DrawStats, frags: Fragments, shader, bound, vp_mode: bool,
+                        early_keep: list, t4: float, depth_offset=None) -> None:
+        """Early depth test (where it applies), fragment shading, the per-fragment
+        operations, and the draw's counters. ``depth_offset`` (float64 (N,)) is the polygon
+        offset o of each fragment, or None."""
+        sec = st.seconds
         early_killed = 0
         if self._early_depth_applies(shader):
             ok = self._early_depth_pass(frags)
@@ -2251,6 +2628,8 @@ class Context(ArbFragmentProgramMixin):
             if early_killed:
                 frags = frags.subset(ok)
                 early_keep.append(ok)
+                if depth_offset is not None:
+                    depth_offset = depth_offset[ok]
         if len(frags) == 0:
             st.killed = early_killed
             st.counters = {"early_depth_killed": early_killed, "shaded": 0, "passed": 0}
@@ -2269,7 +2648,8 @@ class Context(ArbFragmentProgramMixin):
         if self.capture_fragments:
             self.last_fragments = (frags, np.asarray(rgba, np.float32), keep)
         cnt = apply_fragment_ops(self.framebuffer, frags, np.asarray(rgba, np.float32),
-                                 self.ops, keep=keep, backend=self.engine)
+                                 self.ops, keep=keep, backend=self.engine,
+                                 depth_offset=depth_offset)
         sec["ops"] = time.perf_counter() - t5
         st.counters = cnt.as_dict()
         st.counters["early_depth_killed"] = early_killed
@@ -2278,6 +2658,19 @@ class Context(ArbFragmentProgramMixin):
         st.blended = int(cnt.blended)
         st.written = int(cnt.color_writes)
         self._finish_draw(st)
+
+    def _polygon_offset(self, xw, yw, zw, tris) -> np.ndarray:
+        """o = m * factor + r * units (§3.5.5, eq. 3.9) per triangle, float64 (T,), with m of
+        eq. 3.8 (:meth:`_max_depth_slope`) and r one step of the depth buffer."""
+        return self._max_depth_slope(xw, yw, zw, tris) * self.polygon_offset.factor + \
+            self.depth_resolution * self.polygon_offset.units
+
+    @property
+    def depth_resolution(self) -> float:
+        """r of §3.5.5, the minimum resolvable difference: one step 1 / (2^b - 1) of the b-bit
+        fixed-point depth buffer (2^-24 without one)."""
+        fb = self.framebuffer
+        return 1.0 / fb.depth_max if fb.depth is not None else 2.0 ** -24
 
     def _finish_draw(self, st: DrawStats) -> None:
         q = self._active_query

@@ -470,7 +470,8 @@ def _ordered_numba(key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp):
 # ---------------------------------------------------------------------------- entry point
 def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
                        state: FragmentOpsState, keep: np.ndarray | None = None,
-                       backend: str = "numba") -> FragmentCounters:
+                       backend: str = "numba",
+                       depth_offset: np.ndarray | None = None) -> FragmentCounters:
     """Run the per-fragment operations on one batch and update ``fb`` in place.
 
     Parameters
@@ -486,6 +487,11 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
         False for fragments already discarded by fragment shading.
     backend : {"numba", "numpy"}
         Executor of the order-dependent stage; results are bit-identical.
+    depth_offset : float64 (N,), optional
+        Polygon offset o (GL 1.4 section 3.5.5) added to each fragment's window z in float64;
+        the sum is clamped to [0, 1] (the spec's preferred choice) and then converted to the
+        depth buffer's fixed point, so an offset of one step 1/(2^b - 1) moves the stored
+        value by exactly one.
 
     Returns
     -------
@@ -537,7 +543,13 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
     key = state_key(fb, state)
     _, depth_func, _, blend, mask, stencil, logic = key
     pix = y[idx] * fb.width + x[idx]
-    if depth_func is not None:
+    if depth_func is not None and depth_offset is not None:
+        zo = np.asarray(frags.z, np.float32)[idx].astype(np.float64) + \
+            np.asarray(depth_offset, np.float64)[idx]
+        zo = np.where(zo > 0, np.minimum(zo, 1.0), 0.0)       # NaN -> 0 as quantize_depth
+        zq = np.floor(zo * float(fb.depth_max) + 0.5).astype(np.uint32)
+        dbuf = fb.depth.reshape(-1)
+    elif depth_func is not None:
         zq = fb.encode_depth(np.asarray(frags.z, np.float32)[idx])
         dbuf = fb.depth.reshape(-1)
     else:

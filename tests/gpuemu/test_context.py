@@ -378,10 +378,17 @@ def test_depth_test_through_context():
     np.testing.assert_allclose(d[0, 0], 0.25, atol=1e-6)       # zw = (zd + 1) / 2
 
 
-def test_points_and_lines_say_so():
+def test_points_and_lines_are_drawn():
+    # Points and lines are rasterized (tests/gpuemu/test_context_points_lines.py); a bad
+    # primitive mode is still INVALID_ENUM.
     ctx = Context(4, 4)
-    with pytest.raises(NotImplementedError, match="points and lines"):
-        ctx.Begin(gl.LINES)
+    ctx.Begin(gl.LINES)
+    ctx.Vertex2f(-1, 0.1)
+    ctx.Vertex2f(1, 0.1)
+    ctx.End()
+    assert ctx.last_draw.fragments == 4 and ctx.GetError() == gl.NO_ERROR
+    ctx.Begin(0x77)
+    assert ctx.GetError() == gl.INVALID_ENUM
 
 
 def _scene(ctx):
