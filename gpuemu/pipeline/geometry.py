@@ -210,6 +210,10 @@ def clip_triangles(clip: np.ndarray, attrs: dict[str, np.ndarray], tris: np.ndar
         raise ValueError(f"guard_band must be >= 1, not {guard_band}")
     d = _plane_distances(clip, guard_band)
     inside = d >= 0                                       # (V, 6)
+    if inside.all():
+        # Every vertex inside every plane (the usual case): every triangle is wholly inside,
+        # and the (T, 3, 6) tests below would all say so.
+        return clip, attrs, tris, prim, 0
     tin = inside[tris]                                    # (T, 3, 6)
     all_in = tin.all(axis=(1, 2))
     some_plane_all_out = (~tin).all(axis=1).any(axis=1)

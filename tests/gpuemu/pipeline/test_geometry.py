@@ -163,3 +163,22 @@ def test_vectorized_clipper_is_bit_identical_to_the_loop(guard):
     w = used[:, 3:4]
     assert np.all(np.abs(used[:, :2]) <= guard * w * (1 + 1e-5) + 1e-6)
     assert np.all(np.abs(used[:, 2:3]) <= w * (1 + 1e-5) + 1e-6)
+
+
+@pytest.mark.parametrize("engine", ["vectorized", "loop"])
+def test_all_inside_shortcut_and_an_unused_outside_vertex(engine):
+    # Every vertex inside: nothing clipped, the arrays pass as they are. An outside vertex
+    # that no triangle uses takes the general path, which must give the same triangles.
+    clip = np.array([[0, 0, 0, 1], [0.5, 0, 0, 1], [0, 0.5, 0.5, 1], [-1, -1, -1, 1],
+                     [1, 1, 1, 1]], np.float32)
+    tris = np.array([[0, 1, 2], [3, 4, 0]], np.int64)
+    prim = np.array([0, 1], np.int64)
+    attrs = {"COL0": np.arange(20, dtype=np.float32).reshape(5, 4)}
+    c2, a2, t2, p2, n = geometry.clip_triangles(clip, attrs, tris, prim, engine=engine)
+    assert n == 0 and t2.tolist() == [[0, 1, 2], [3, 4, 0]] and p2.tolist() == [0, 1]
+    assert np.array_equal(c2, clip) and np.array_equal(a2["COL0"], attrs["COL0"])
+    far = np.vstack([clip, [[5, 0, 0, 1]]]).astype(np.float32)     # x > w: outside, unused
+    attrs_far = {"COL0": np.arange(24, dtype=np.float32).reshape(6, 4)}
+    c3, a3, t3, p3, n3 = geometry.clip_triangles(far, attrs_far, tris, prim, engine=engine)
+    assert n3 == 0 and t3.tolist() == tris.tolist() and p3.tolist() == [0, 1]
+    assert np.array_equal(c3, far)
