@@ -25,7 +25,9 @@ Data (the report's Table 1), built once per mesh by :func:`encode_mesh`:
 A frame (:func:`render_raycast`):
 
 1. clear the maps; draw the front-facing boundary faces with ``enter_cell.fp`` (depth test
-   LESS: the nearest), then ``enter_point.fp`` over the window;
+   LESS: the nearest; fold edges moved out by two subpixel units, :func:`widened_boundary`,
+   so that no entry just after a reflex edge is lost to the vertex snapping), then
+   ``enter_point.fp`` over the window;
 2. ``advance.fp`` (under an occlusion query): the exit point of the entered cell;
 3. ``composite.fp``: the pre-integrated segment between the previous and the new point,
    blended front to back; ``update_cell.fp``: the neighbour entered (and early ray
