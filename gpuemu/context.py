@@ -33,8 +33,9 @@ from .errors import GLError
 from .pipeline import geometry, raster
 from .pipeline.clip_lines import LINE_MODES
 from .pipeline.fragments import Fragments
-from .pipeline.transform import MatrixStacks, frustum, inverse, ortho, rotate, scale, translate, \
+from .pipeline.transform import MatrixStacks, frustum, ortho, rotate, scale, translate, \
     transform_points
+from .vp import tracking
 
 __all__ = ["Context", "DrawStats", "BoundTextures"]
 
@@ -1442,19 +1443,18 @@ class Context(ArbFragmentProgramMixin):
         if matrix == gl.PROJECTION:
             return m.projection.top
         if matrix == gl.MODELVIEW_PROJECTION_NV:
-            return m.mvp()
+            return tracking.modelview_projection(m.modelview.top, m.projection.top)
         if gl.TEXTURE0 <= matrix < gl.TEXTURE0 + MAX_TEXTURE_UNITS:
             return m.texture[matrix - gl.TEXTURE0].top
         return m.program[matrix - gl.MATRIX0_NV].top
 
     def _refresh_tracking(self) -> None:
+        # gpuemu.vp.tracking owns the tracked-matrix arithmetic (float64 inverse from the
+        # float32 matrix, rounded once; NaN rows for a singular one), shared with its
+        # ParameterFile, so the context and the standalone VP layer agree bit for bit.
         for slot, (matrix, transform) in self.tracking.items():
-            a = self._tracked_matrix(matrix).astype(np.float64)
-            if transform in (gl.INVERSE_NV, gl.INVERSE_TRANSPOSE_NV):
-                a = inverse(a)
-            if transform in (gl.TRANSPOSE_NV, gl.INVERSE_TRANSPOSE_NV):
-                a = a.T
-            self.params[4 * slot:4 * slot + 4] = a.astype(np.float32)
+            self.params[4 * slot:4 * slot + 4] = tracking.tracked_rows(
+                self._tracked_matrix(matrix), transform)
 
     @_gl_command
     def ExecuteProgramNV(self, target, id, params) -> None:
@@ -2621,6 +2621,14 @@ class Context(ArbFragmentProgramMixin):
         operations, and the draw's counters. ``depth_offset`` (float64 (N,)) is the polygon
         offset o of each fragment, or None."""
         sec = st.seconds
+        if depth_offset is not None and shader is not None and \
+                getattr(shader, "writes_depth", True) is not False:
+            # A configuration that may replace the depth (DEPTH_REPLACE, result.depth) replaces
+            # the offset one (FAITHFULNESS 46): fold o into z before shading (float64 sum,
+            # clamped, rounded once to float32).
+            zo = np.asarray(frags.z, np.float64) + depth_offset
+            frags.z = np.clip(zo, 0.0, 1.0).astype(np.float32)
+            depth_offset = None
         early_killed = 0
         if self._early_depth_applies(shader):
             ok = self._early_depth_pass(frags)
@@ -2675,8 +2683,8 @@ class Context(ArbFragmentProgramMixin):
     def _finish_draw(self, st: DrawStats) -> None:
         q = self._active_query
         if q is not None:
-            # Samples passed: fragments that passed the depth test (and every test before it;
-            # there is no stencil and no multisampling, so one fragment is one sample).
+            # Samples passed: fragments that passed the depth test (and every test before it,
+            # stencil included; no multisampling, so one fragment is one sample).
             q.count = min(q.count + int(st.counters.get("passed", 0)), 0xFFFFFFFF)
         self.last_draw = st
         self.totals.add(st)

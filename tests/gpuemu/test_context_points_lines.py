@@ -419,3 +419,58 @@ def test_polygon_modes_engines_identical():
         out.append((ctx.framebuffer.color.copy(), ctx.framebuffer.depth.copy()))
     for a, b in zip(*out):
         assert a.tobytes() == b.tobytes()
+
+
+class _DepthShader:
+    """A plugged configuration that writes depth 0.25 (like result.depth / DEPTH_REPLACE)."""
+
+    def __init__(self, writes):
+        self.writes_depth = writes
+
+    def shade(self, frags, textures):
+        if self.writes_depth:
+            frags.z[...] = np.float32(0.25)
+        return np.ones((len(frags), 4), np.float32), None
+
+
+@pytest.mark.parametrize("writes", [True, False])
+def test_depth_replace_comes_after_polygon_offset(writes):
+    # FAITHFULNESS 46: a replaced depth replaces the offset z; without replacement the offset
+    # stays. Quad at window z 0.5, offset units -4 (4 depth steps).
+    ctx = Context(2, 2)
+    ctx.Enable(gl.DEPTH_TEST)
+    ctx.DepthFunc(gl.ALWAYS)
+    ctx.Enable(gl.POLYGON_OFFSET_FILL)
+    ctx.PolygonOffset(0, -4)
+    ctx.set_fragment_shader(_DepthShader(writes))
+    ctx.draw(gl.QUADS, np.float32([[-1, -1], [1, -1], [1, 1], [-1, 1]]))
+    top = 2 ** 24 - 1
+    want = np.floor(0.25 * top + 0.5) if writes else np.floor(0.5 * top + 0.5) - 4
+    assert np.all(ctx.framebuffer.read_depth(raw=True) == want)
+
+
+# ----------------------------------------------------------------------------- tracking
+def test_track_matrix_uses_vp_tracking_bit_for_bit():
+    from gpuemu.vp import tracking
+
+    rng = np.random.default_rng(12)
+    ctx = Context(2, 2)
+    m = rng.normal(size=(4, 4)).astype(np.float32)
+    p = rng.normal(size=(4, 4)).astype(np.float32)
+    ctx.MatrixMode(gl.PROJECTION)
+    ctx.LoadTransposeMatrixf(p)
+    ctx.MatrixMode(gl.MODELVIEW)
+    ctx.LoadTransposeMatrixf(m)
+    for slot, (mat, tr) in enumerate([(gl.MODELVIEW, gl.INVERSE_NV),
+                                      (gl.MODELVIEW_PROJECTION_NV, gl.INVERSE_TRANSPOSE_NV),
+                                      (gl.PROJECTION, gl.TRANSPOSE_NV)]):
+        ctx.TrackMatrixNV(gl.VERTEX_PROGRAM_NV, 4 * slot, mat, tr)
+    mvp = (p.astype(np.float64) @ m.astype(np.float64)).astype(np.float32)
+    want = [np.linalg.inv(m.astype(np.float64)).astype(np.float32),
+            np.linalg.inv(mvp.astype(np.float64)).astype(np.float32).T, p.T]
+    for slot, w in enumerate(want):
+        got = ctx.params[4 * slot:4 * slot + 4]
+        assert got.tobytes() == np.ascontiguousarray(w).tobytes()
+    assert ctx.params[4:8].tobytes() == tracking.tracked_rows(mvp, "INVERSE_TRANSPOSE").tobytes()
+    ctx.LoadMatrixf(np.zeros(16))                 # singular: NaN rows
+    assert np.isnan(ctx.params[0:4]).all()
