@@ -291,14 +291,26 @@ def test_bindings_track_state_changes_between_draws():
     np.testing.assert_allclose(draw(ctx), [1.0, 0.25, 0.0, 3.0], atol=TOL)
 
 
-@pytest.mark.parametrize("engine", ["numpy", "numba"])
-def test_engines_read_the_same_state(engine):
-    ctx = Context(2, 2, color="float32", depth=False, engine=engine)
-    ctx.Lightfv(gl.LIGHT4, gl.POSITION, (0.5, -1.0, 2.0, 1.0))
-    ctx.Materialfv(gl.BACK, gl.EMISSION, (0.25, 0.5, 0.75, 1.0))
-    load(ctx, "!!ARBfp1.0\nPARAM p = state.light[4].half;\nPARAM q = state.material.back.emission;\n"
-              "TEMP r;\nMUL r, p, q;\nMAD result.color, r, 0.0625, 0.5;\nEND\n")
+def test_engines_read_the_same_state():
+    """Both executors get the same fed parameters: bit-identical pixels."""
+    out = []
+    for engine in ("numpy", "numba"):
+        ctx = Context(2, 2, color="float32", depth=False, engine=engine)
+        ctx.Lightfv(gl.LIGHT4, gl.POSITION, (0.5, -1.0, 2.0, 1.0))
+        ctx.Materialfv(gl.BACK, gl.EMISSION, (0.25, 0.5, 0.75, 1.0))
+        ctx.MatrixMode(gl.MATRIX0_NV + 1)
+        ctx.Rotatef(30.0, 0.0, 0.0, 1.0)
+        ctx.MatrixMode(gl.MODELVIEW)
+        load(ctx, "!!ARBfp1.0\nPARAM p = state.light[4].half;\n"
+                  "PARAM q = state.material.back.emission;\n"
+                  "PARAM m = state.matrix.program[1].invtrans.row[0];\n"
+                  "TEMP r;\nMAD r, p, q, m;\nMAD result.color, r, 0.0625, 0.5;\nEND\n")
+        out.append(draw(ctx))
     p = np.array([0.5, -1.0, 2.0])
     h = p / np.linalg.norm(p) + (0.0, 0.0, 1.0)
     h /= np.linalg.norm(h)
-    np.testing.assert_allclose(draw(ctx), np.r_[h, 1.0] * [0.25, 0.5, 0.75, 1.0], atol=TOL)
+    c, s = np.cos(np.radians(30.0)), np.sin(np.radians(30.0))
+    R = np.array([[c, -s, 0, 0], [s, c, 0, 0], [0, 0, 1, 0], [0, 0, 0, 1.0]])
+    expect = np.r_[h, 1.0] * [0.25, 0.5, 0.75, 1.0] + np.linalg.inv(R).T[0]
+    np.testing.assert_allclose(out[0], expect, atol=1e-5)
+    np.testing.assert_array_equal(out[0], out[1])
