@@ -20,6 +20,8 @@ On disk
       calls (``gpuemu.vp.ops.mul_s`` inside a generated kernel); a new version directory on
       any change of gpuemu's code makes that sound. The three most recently used version
       directories are kept, older ones removed when a new one is made.
+    * a kernel of another package (``celproj`` using :func:`jit`) is stored under a
+      subdirectory that also hashes that package's ``.py`` files (:func:`package_hash`).
     * generated kernels are written to ``<root>/<version>/generated/<prefix>_<hash>.py``,
       *hash* covering the source and a fingerprint of the globals it is executed with
       (Numba freezes global scalars and arrays into the machine code), and compiled from
@@ -56,7 +58,7 @@ from typing import Any, Callable, Hashable
 import numpy as np
 
 __all__ = ["KernelCache", "jit", "jit_generated", "cache_dir", "version_dir", "disk_cache_info",
-           "fingerprint"]
+           "fingerprint", "package_hash"]
 
 log = logging.getLogger("gpuemu.kernel_cache")
 
@@ -119,15 +121,9 @@ def cache_dir() -> str | None:
     return os.path.join(base, "gpuemu")
 
 
-def _code_version() -> str:
-    """Hash of gpuemu's source files and the versions of what compiles them."""
-    import llvmlite
-    import numba
-
+def _tree_hash(pkg: str) -> str:
+    """SHA-256 over the relative paths and contents of the ``.py`` files under ``pkg``."""
     h = hashlib.sha256()
-    h.update(f"{_FORMAT}|{sys.version}|{getattr(sys, 'abiflags', '')}|{np.__version__}|"
-             f"{numba.__version__}|{llvmlite.__version__}".encode())
-    pkg = os.path.dirname(os.path.abspath(__file__))
     files = []
     for dirpath, dirnames, filenames in os.walk(pkg, followlinks=False):
         dirnames[:] = sorted(d for d in dirnames if d != "__pycache__")
@@ -136,7 +132,46 @@ def _code_version() -> str:
         h.update(os.path.relpath(path, pkg).replace(os.sep, "/").encode() + b"\0")
         with open(path, "rb") as f:
             h.update(hashlib.sha256(f.read()).digest())
+    return h.hexdigest()
+
+
+def _code_version() -> str:
+    """Hash of gpuemu's source files and the versions of what compiles them."""
+    import llvmlite
+    import numba
+
+    h = hashlib.sha256()
+    h.update(f"{_FORMAT}|{sys.version}|{getattr(sys, 'abiflags', '')}|{np.__version__}|"
+             f"{numba.__version__}|{llvmlite.__version__}".encode())
+    h.update(_tree_hash(os.path.dirname(os.path.abspath(__file__))).encode())
     return h.hexdigest()[:20]
+
+
+_package_hashes: dict = {}
+
+
+def package_hash(module: str) -> str | None:
+    """Hash of the source files of the top-level package of ``module`` ("" for gpuemu, which
+    the version directory covers; None when it has no package directory on disk).
+
+    A kernel of another package (``celproj``) compiled with :func:`jit` may call functions in
+    other files of its package; its cache location includes this hash so that an edit to any
+    of them is a miss, as for gpuemu's own kernels."""
+    top = (module or "").split(".")[0]
+    if top == "gpuemu":
+        return ""
+    if top in _package_hashes:
+        return _package_hashes[top]
+    mod = sys.modules.get(top)
+    path = getattr(mod, "__file__", None)
+    res = None
+    if path and os.path.basename(path) == "__init__.py":
+        try:
+            res = _tree_hash(os.path.dirname(os.path.abspath(path)))[:16]
+        except OSError:
+            res = None
+    _package_hashes[top] = res
+    return res
 
 
 def _log_once(reason: str) -> None:
@@ -216,8 +251,11 @@ def _numba_cache_class():
         def __init__(self, py_func, py_file):
             self._py_file = py_file
             self._lineno = py_func.__code__.co_firstlineno
-            self._cache_path = os.path.join(_state["version_dir"], "numba",
-                                            self.get_suitable_cache_subpath(py_file))
+            sub = self.get_suitable_cache_subpath(py_file)
+            pkg = package_hash(py_func.__module__)
+            if pkg:                 # another package: its own sources are part of the key
+                sub = f"{sub}_{pkg}"
+            self._cache_path = os.path.join(_state["version_dir"], "numba", sub)
 
         def get_cache_path(self):
             return self._cache_path
@@ -341,11 +379,10 @@ def fingerprint(value, _depth: int = 0):
             closure = tuple(fingerprint(c.cell_contents, _depth + 1) for c in value.__closure__)
             if any(c is None for c in closure):
                 return None
-        where = value.__code__.co_filename
-        src = ""
-        if not mod.startswith("gpuemu"):
+        src = package_hash(mod)
+        if src is None:             # a module outside any package: hash its own file
             try:
-                with open(where, "rb") as f:
+                with open(value.__code__.co_filename, "rb") as f:
                     src = hashlib.sha256(f.read()).hexdigest()
             except OSError:
                 return None

@@ -257,3 +257,44 @@ def test_unfingerprintable_global_is_compiled_in_memory(tmp_path, fresh_state):
 def test_jit_rejects_cache_option():
     with pytest.raises(TypeError):
         kc.jit(cache=True)
+
+
+_PKG_CHILD = r"""
+import json, sys
+sys.path.insert(0, sys.argv[1])
+from pkgx.b import k
+from gpuemu import _kernel_cache as kc
+print(json.dumps({"value": int(k(1)), "hits": sum(k.stats.cache_hits.values()),
+                  "dir": kc.version_dir()}))
+"""
+
+
+def test_kernel_of_another_package_sees_edits_to_its_callees_in_other_files(tmp_path):
+    # Numba's own file cache would load the stale kernel here: b.py is unchanged, a.py (which
+    # b's kernel calls) is not. jit() keys such kernels by the whole package's sources.
+    src = tmp_path / "src"
+    (src / "pkgx").mkdir(parents=True)
+    (src / "pkgx" / "__init__.py").write_text("")
+    (src / "pkgx" / "a.py").write_text(
+        "import numba\n\n@numba.njit\ndef helper(x):\n    return x + 1\n")
+    (src / "pkgx" / "b.py").write_text(
+        "from gpuemu._kernel_cache import jit\nfrom .a import helper\n\n"
+        "@jit()\ndef k(x):\n    return helper(x)\n")
+    env = dict(os.environ, GPUEMU_CACHE_DIR=str(tmp_path / "c"))
+    env.pop("GPUEMU_CACHE", None)
+
+    def run():
+        res = subprocess.run([sys.executable, "-c", _PKG_CHILD, str(src)], env=env,
+                             capture_output=True, text=True, timeout=300)
+        assert res.returncode == 0, res.stderr
+        return json.loads(res.stdout.strip().splitlines()[-1])
+
+    first = run()
+    assert first["value"] == 2 and first["hits"] == 0
+    second = run()
+    if second["dir"] == first["dir"]:
+        assert second["value"] == 2 and second["hits"] == 1
+    (src / "pkgx" / "a.py").write_text(
+        "import numba\n\n@numba.njit\ndef helper(x):\n    return x + 2\n")
+    third = run()
+    assert third["value"] == 3 and third["hits"] == 0
