@@ -301,6 +301,11 @@ class Context(ArbFragmentProgramMixin):
         self.shade_model = gl.SMOOTH
         # ---- rasterization state of points, lines and polygon modes (§3.3-3.5)
         self.point_size = 1.0
+        # PointParameter (§3.3): size clamp, distance attenuation (a, b, c), fade threshold.
+        self.point_size_min = 0.0
+        self.point_size_max = self.MAX_POINT_SIZE
+        self.point_attenuation = (1.0, 0.0, 0.0)
+        self.point_fade_threshold = 1.0
         self.line_width = 1.0
         self.line_stipple = (1, 0xFFFF)               # (repeat count r, pattern p)
         self.polygon_mode = {gl.FRONT: gl.FILL, gl.BACK: gl.FILL}
@@ -352,6 +357,7 @@ class Context(ArbFragmentProgramMixin):
         #: then (Fragments, shaded rgba float32 (N, 4), keep bool (N,) or None).
         self.capture_fragments = False
         self.last_fragments = None
+        self._last_line_lod = None      # LOD function of the last rasterized line batch
 
     # ================================================================== errors
     def _record(self, e: GLError) -> None:
@@ -556,6 +562,37 @@ class Context(ArbFragmentProgramMixin):
         if not float(size) > 0.0:
             raise GLError(gl.INVALID_VALUE, f"PointSize: {size} is not positive")
         self.point_size = float(np.float32(size))
+
+    @_gl_command
+    def PointParameterfv(self, pname: int, params) -> None:
+        """PointParameter (§3.3): POINT_SIZE_MIN, POINT_SIZE_MAX, POINT_FADE_THRESHOLD_SIZE
+        (negative values are INVALID_VALUE) and POINT_DISTANCE_ATTENUATION (a, b, c)."""
+        v = [float(np.float32(x)) for x in np.ravel(np.asarray(params, np.float64))]
+        if pname == gl.POINT_DISTANCE_ATTENUATION:
+            if len(v) != 3:
+                raise GLError(gl.INVALID_VALUE, "PointParameter: POINT_DISTANCE_ATTENUATION "
+                              "takes three coefficients")
+            self.point_attenuation = tuple(v)
+            return
+        if pname not in (gl.POINT_SIZE_MIN, gl.POINT_SIZE_MAX, gl.POINT_FADE_THRESHOLD_SIZE):
+            raise GLError(gl.INVALID_ENUM, f"PointParameter: {_enum_name(pname)}")
+        if len(v) != 1:
+            raise GLError(gl.INVALID_VALUE, "PointParameter: one value expected")
+        if v[0] < 0:
+            raise GLError(gl.INVALID_VALUE, f"PointParameter {_enum_name(pname)}: {v[0]} < 0")
+        if pname == gl.POINT_SIZE_MIN:
+            self.point_size_min = v[0]
+        elif pname == gl.POINT_SIZE_MAX:
+            self.point_size_max = v[0]
+        else:
+            self.point_fade_threshold = v[0]
+
+    @_gl_command
+    def PointParameterf(self, pname: int, param) -> None:
+        self.PointParameterfv.__wrapped__(self, pname, [param])
+
+    PointParameteri = PointParameterf
+    PointParameteriv = PointParameterfv
 
     @_gl_command
     def LineWidth(self, width) -> None:
@@ -2401,6 +2438,13 @@ class Context(ArbFragmentProgramMixin):
                 f, off = self._line_fragments(tmp, fake, names, la, None, gl.LINES,
                                               offset=o_prim[pj] if po.line else None,
                                               prim_of_seg=pj)
+                if self.active_fragment_shader() is None:
+                    bound = self._bound_textures()
+                    for u in vs["used_tex"]:
+                        tex = bound.get(u)
+                        lam = None if tex is None else self._last_line_lod(u, tex)
+                        if lam is not None:
+                            f.lod[u] = lam
             else:
                 pts = np.concatenate(segs).astype(np.int64)
                 f, off = self._point_fragments(tmp, fake, names, pts, None,
@@ -2419,7 +2463,8 @@ class Context(ArbFragmentProgramMixin):
         shader = self.active_fragment_shader()
         for p in parts[1:]:
             const = self._constant_lod(bound, sorted(units), len(p), shader)
-            p.lod = {u: const.get(u, np.zeros(len(p), np.float32)) for u in units}
+            p.lod = {u: p.lod[u] if u in p.lod else const.get(u, np.zeros(len(p), np.float32))
+                     for u in units}
         for p in parts[:1]:
             p.lod = {u: p.lod.get(u, np.zeros(len(p), np.float32)) for u in units}
         cat = lambda vals: np.concatenate(vals)  # noqa: E731
@@ -2454,15 +2499,29 @@ class Context(ArbFragmentProgramMixin):
             raise NotImplementedError(f"{what} antialiasing ({_enum_name(cap)}) is not "
                                       "emulated (docs/pipeline.md); disable it")
 
-    def _point_widths(self, out: dict, rows: np.ndarray) -> np.ndarray:
-        """Widths of the points at vertex rows ``rows`` (§3.3.1): PointSize, or o[PSIZ].x in
-        vertex-program mode with VERTEX_PROGRAM_POINT_SIZE_NV."""
+    def _point_widths(self, out: dict, rows: np.ndarray, eye=None) -> np.ndarray:
+        """Widths of the points at vertex rows ``rows`` (§3.3, §3.3.1): o[PSIZ].x in
+        vertex-program mode with VERTEX_PROGRAM_POINT_SIZE_NV, else PointSize with the
+        distance attenuation of eq. 3.1 in fixed-function mode (``eye``: float32 (V, 4) eye
+        coordinates; VP mode has none, so no attenuation), clamped to [POINT_SIZE_MIN,
+        POINT_SIZE_MAX]; then rounded (§3.3.1)."""
         from .pipeline.points import point_width
         if self._vp_enabled() and gl.VERTEX_PROGRAM_POINT_SIZE_NV in self.enables:
             ps = out.get("PSIZ")
             size = np.ones(rows.shape[0]) if ps is None else ps[rows, 0].astype(np.float64)
         else:
             size = np.full(rows.shape[0], self.point_size)
+            a, b, c = self.point_attenuation
+            if eye is not None and (a, b, c) != (1.0, 0.0, 0.0):
+                e = eye[rows, :3].astype(np.float64)
+                d = np.sqrt((e * e).sum(axis=1))
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    size = size * np.sqrt(1.0 / (a + b * d + c * d * d))
+            # derived size = clamp(size * sqrt(1 / (a + b d + c d^2))); without multisampling
+            # it is the point width (§3.3: the fade threshold applies only with multisampling,
+            # which is not emulated). A lower bound above the upper one is undefined in GL;
+            # here the upper bound wins.
+            size = np.minimum(np.maximum(size, self.point_size_min), self.point_size_max)
         return point_width(size, self.MAX_POINT_SIZE)
 
     def _constant_lod(self, bound, used_tex, n: int, shader) -> dict:
@@ -2500,6 +2559,7 @@ class Context(ArbFragmentProgramMixin):
             return
         extra = ("PSIZ",) if mode == gl.POINTS else ()
         vs = self._vertex_attributes(attribs, n_run, st, t0, extra)
+        vs["eye_source"] = attribs[A_POS] if mode == gl.POINTS else None
         names, vattrs, clip = vs["names"], vs["vattrs"], vs["clip"]
         sec = st.seconds
         t1 = vs["t1"]
@@ -2516,9 +2576,24 @@ class Context(ArbFragmentProgramMixin):
         if len(frags) == 0:
             self._finish_draw(st)
             return
-        bound = self._bound_textures(lambda unit, texture: None)
-        frags.lod.update(self._constant_lod(bound, vs["used_tex"], len(frags), vs["shader"]))
-        self._fragment_stage(st, frags, vs["shader"], bound, vs["vp_mode"], [], t4,
+        early_keep: list = []
+        line_lod = self._last_line_lod if mode != gl.POINTS else None
+
+        def lod_for(unit, texture):
+            lam = None if line_lod is None else line_lod(unit, texture)
+            return lam[early_keep[0]] if (lam is not None and early_keep) else lam
+
+        bound = self._bound_textures(lod_for)
+        if vs["shader"] is None and line_lod is not None:
+            for u in vs["used_tex"]:
+                tex = bound.get(u)
+                lam = None if tex is None else line_lod(u, tex)
+                if lam is not None:
+                    frags.lod[u] = lam
+        for u, lam in self._constant_lod(bound, vs["used_tex"], len(frags),
+                                         vs["shader"]).items():
+            frags.lod.setdefault(u, lam)
+        self._fragment_stage(st, frags, vs["shader"], bound, vs["vp_mode"], early_keep, t4,
                              depth_offset=depth_offset)
 
     def _point_fragments(self, st, vs, names, pts, elements, offset=None, prim_of_point=None):
@@ -2535,7 +2610,11 @@ class Context(ArbFragmentProgramMixin):
         prim = np.flatnonzero(keep) if prim_of_point is None else \
             np.asarray(prim_of_point)[keep]
         xw, yw, zw, _ = geometry.window_transform(clip[rows], self.viewport, self.depth_range)
-        width = self._point_widths(vs["out"], rows)
+        eye = None
+        if vs.get("eye_source") is not None and not self._vp_enabled() and \
+                self.point_attenuation != (1.0, 0.0, 0.0):
+            eye = transform_points(self.matrices.modelview.top, vs["eye_source"])
+        width = self._point_widths(vs["out"], rows, eye)
         pf = rasterize_points(xw, yw, width, (self.width, self.height),
                               subpixel_bits=self.subpixel_bits, engine=self.engine)
         sel = rows[pf.point]
@@ -2613,6 +2692,27 @@ class Context(ArbFragmentProgramMixin):
                           prim_of_seg[sg].astype(np.int32), np.ones(sg.shape[0], bool),
                           attrs, {})
         depth_offset = None if offset is None else np.asarray(offset, np.float64)[ks][sg]
+        # Texture LOD of a line (§3.8.8): rho = |d(u, v, w)/dt| / l, the derivative along the
+        # segment per unit of window length. The triangle LOD code evaluates exactly that when
+        # both barycentric "pixel steps" are the step along the line, d(1-t, t, 0)/ds.
+        one = float(1 << self.subpixel_bits)
+        ln = np.hypot((lf.X[:, 1] - lf.X[:, 0]).astype(np.float64),
+                      (lf.Y[:, 1] - lf.Y[:, 0]).astype(np.float64)) / one
+        inv_l = np.where(ln > 0, 1.0 / np.where(ln > 0, ln, 1.0), 0.0)
+        dstep = np.stack([-inv_l, inv_l, np.zeros_like(inv_l)], axis=1)
+        rr = raster.RasterResult(frags.x, frags.y, sg, bary, dstep, dstep)
+        tex_names = {int(k[3:]): i for i, k in enumerate(names) if k.startswith("TEX")}
+
+        def lod_fn(unit, texture):
+            i = tex_names.get(unit)
+            if i is None:
+                return None
+            vals = np.zeros((ks.shape[0], 3, 4), np.float32)
+            vals[:, 0] = ra[:, 4 + 4 * i:8 + 4 * i]
+            vals[:, 1] = rb[:, 4 + 4 * i:8 + 4 * i]
+            return self._texture_lod(texture, rr, iw, vals)
+
+        self._last_line_lod = lod_fn
         return frags, depth_offset
 
     def _fragment_stage(self, st: DrawStats, frags: Fragments, shader, bound, vp_mode: bool,

@@ -474,3 +474,55 @@ def test_track_matrix_uses_vp_tracking_bit_for_bit():
     assert ctx.params[4:8].tobytes() == tracking.tracked_rows(mvp, "INVERSE_TRANSPOSE").tobytes()
     ctx.LoadMatrixf(np.zeros(16))                 # singular: NaN rows
     assert np.isnan(ctx.params[0:4]).all()
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_line_texture_lod_along_the_line(engine):
+    # §3.8.8 for lines: rho = |d(u, v)/dt| / l. A horizontal line of length l = 16 px in
+    # clip space with w = 1 at the start and 2 at the end, s from 0 to 1 on a 64-texel-wide
+    # texture: u(t) = 64 (t sb/wb) / ((1-t)/wa + t/wb), du/dt = 64 (sb/wb)(qa/wa) / den^2.
+    ctx = Context(32, 4, engine=engine)
+    tex = ctx.GenTextures(1)[0]
+    ctx.BindTexture(gl.TEXTURE_2D, tex)
+    ctx.TexImage2D(gl.TEXTURE_2D, 0, gl.RGBA, 64, 64, 0, gl.RGBA, gl.FLOAT,
+                   np.ones((64, 64, 4), np.float32))
+    ctx.Enable(gl.TEXTURE_2D)
+    ctx.capture_fragments = True
+    wa, wb = 1.0, 2.0
+    ctx.Begin(gl.LINES)
+    ctx.TexCoord2f(0, 0)
+    ctx.Vertex4f(-0.5 * wa, 0.1 * wa, 0, wa)        # window x = 8
+    ctx.TexCoord2f(1, 0)
+    ctx.Vertex4f(0.5 * wb, 0.1 * wb, 0, wb)         # window x = 24
+    ctx.End()
+    frags = ctx.last_fragments[0]
+    assert len(frags) == 16
+    t = (frags.x + 0.5 - 8.0) / 16.0
+    den = (1 - t) / wa + t / wb
+    rho = 64 * (1 / wb) * (1 / wa) / den ** 2 / 16.0
+    np.testing.assert_allclose(frags.lod[0], np.log2(rho), atol=1e-6)
+    # A point: rho = 1, lambda' = 0.
+    ctx.Begin(gl.POINTS)
+    ctx.Vertex2f(0, 0)
+    ctx.End()
+    assert ctx.last_fragments[0].lod[0].tolist() == [0.0]
+
+
+def test_point_distance_attenuation_and_clamp():
+    # derived size = clamp(size sqrt(1 / (a + b d + c d^2))) (§3.3), d the eye distance.
+    ctx = ctx_ortho(32, 32)
+    ctx.PointSize(8)
+    ctx.PointParameterfv(gl.POINT_DISTANCE_ATTENUATION, [0.0, 0.0, 1.0])   # size / d
+    ctx.Begin(gl.POINTS)
+    ctx.Vertex3f(8.5, 8.5, 0.0)          # eye distance sqrt(8.5^2 * 2) = 12.02: 8/12.02 -> 1
+    ctx.End()
+    assert lit(ctx) == {(8, 8)}
+    ctx.Clear(gl.COLOR_BUFFER_BIT)
+    ctx.PointParameterfv(gl.POINT_DISTANCE_ATTENUATION, [0.25, 0.0, 0.0])  # 8 * 2 = 16
+    ctx.PointParameterf(gl.POINT_SIZE_MAX, 3.0)                            # clamped to 3
+    ctx.Begin(gl.POINTS)
+    ctx.Vertex2f(8.5, 8.5)
+    ctx.End()
+    assert lit(ctx) == {(i, j) for i in (7, 8, 9) for j in (7, 8, 9)}
+    ctx.PointParameterf(gl.POINT_SIZE_MIN, -1.0)
+    assert ctx.GetError() == gl.INVALID_VALUE
