@@ -78,7 +78,12 @@ class DrawStats:
     triangles : int
         Triangles after decomposition and clipping, before culling.
     clipped : int
-        Triangles that needed clipping (crossed a plane of the view volume).
+        Triangles (or line segments) that needed clipping (crossed a plane of the view
+        volume); for POINTS, the points discarded by clipping.
+    segments : int
+        Line segments after clipping (LINES / strips / loops, PolygonMode LINE edges).
+    points : int
+        Points after clipping (POINTS, PolygonMode POINT vertices).
     culled : int
         GL primitives removed by face culling.
     fragments : int
@@ -100,6 +105,8 @@ class DrawStats:
     triangles: int = 0
     clipped: int = 0
     culled: int = 0
+    segments: int = 0
+    points: int = 0
     fragments: int = 0
     killed: int = 0
     blended: int = 0
@@ -108,8 +115,8 @@ class DrawStats:
     counters: dict = field(default_factory=dict)
 
     def add(self, other: "DrawStats") -> None:
-        for k in ("vertices", "primitives", "triangles", "clipped", "culled", "fragments",
-                  "killed", "blended", "written"):
+        for k in ("vertices", "primitives", "triangles", "clipped", "culled", "segments",
+                  "points", "fragments", "killed", "blended", "written"):
             setattr(self, k, getattr(self, k) + getattr(other, k))
         for k, v in other.seconds.items():
             self.seconds[k] = self.seconds.get(k, 0.0) + v
@@ -2451,6 +2458,8 @@ class Context(ArbFragmentProgramMixin):
                                                offset=o_prim[pj] if po.point else None,
                                                prim_of_point=pj)
             f.front_facing = front[f.prim]
+            st.segments += tmp.segments
+            st.points += tmp.points
             batches.append((f, off))
         return tris, prim, batches
 
@@ -2570,8 +2579,7 @@ class Context(ArbFragmentProgramMixin):
         else:
             frags, depth_offset = self._line_fragments(st, vs, names, asm, elements, mode)
         t4 = time.perf_counter()
-        sec["geometry"] = sec["raster"] = 0.0
-        sec["interpolate"] = t4 - t1
+        sec["interpolate"] = (t4 - t1) - sec.get("geometry", 0.0) - sec.get("raster", 0.0)
         st.fragments = len(frags)
         if len(frags) == 0:
             self._finish_draw(st)
@@ -2602,11 +2610,13 @@ class Context(ArbFragmentProgramMixin):
         from .pipeline import clip_lines as cl
         from .pipeline.points import rasterize_points
 
+        t_start = time.perf_counter()
         rows = pts if elements is None else elements[pts]
         clip = vs["clip"]
         keep = cl.inside_volume(clip[rows])
         st.clipped = int(keep.size - np.count_nonzero(keep))
         rows = rows[keep]
+        st.points = int(rows.shape[0])
         prim = np.flatnonzero(keep) if prim_of_point is None else \
             np.asarray(prim_of_point)[keep]
         xw, yw, zw, _ = geometry.window_transform(clip[rows], self.viewport, self.depth_range)
@@ -2615,8 +2625,11 @@ class Context(ArbFragmentProgramMixin):
                 self.point_attenuation != (1.0, 0.0, 0.0):
             eye = transform_points(self.matrices.modelview.top, vs["eye_source"])
         width = self._point_widths(vs["out"], rows, eye)
+        t_geo = time.perf_counter()
         pf = rasterize_points(xw, yw, width, (self.width, self.height),
                               subpixel_bits=self.subpixel_bits, engine=self.engine)
+        st.seconds["geometry"] = t_geo - t_start
+        st.seconds["raster"] = time.perf_counter() - t_geo
         sel = rows[pf.point]
         attrs = {k: np.ascontiguousarray(vs["vattrs"][k][sel]) for k in names}
         z = np.clip(zw[pf.point].astype(np.float64), 0.0, 1.0).astype(np.float32)
@@ -2635,6 +2648,7 @@ class Context(ArbFragmentProgramMixin):
         from .pipeline.lines import line_parameter, rasterize_lines, stipple_counters, \
             stipple_mask
 
+        t_start = time.perf_counter()
         seg = asm.seg if elements is None else elements[asm.seg]
         vattrs = vs["vattrs"]
         flat = self.shade_model == gl.FLAT
@@ -2654,6 +2668,7 @@ class Context(ArbFragmentProgramMixin):
         st.clipped = int(np.count_nonzero(clipped))
         st.culled = 0
         ks = np.flatnonzero(keep)
+        st.segments = int(ks.shape[0])
         ra, rb = ra[ks], rb[ks]
         group = asm.group[ks]
         if prim_of_seg is None:
@@ -2664,8 +2679,11 @@ class Context(ArbFragmentProgramMixin):
         xw, yw, zw, inv_w = geometry.window_transform(ends, self.viewport, self.depth_range)
         xw, yw, zw, inv_w = (v.reshape(-1, 2) for v in (xw, yw, zw, inv_w))
         width = int(max(1.0, np.floor(min(self.line_width, self.MAX_LINE_WIDTH) + 0.5)))
+        t_geo = time.perf_counter()
         lf = rasterize_lines(xw, yw, width, subpixel_bits=self.subpixel_bits,
                              engine=self.engine)
+        st.seconds["geometry"] = t_geo - t_start
+        st.seconds["raster"] = time.perf_counter() - t_geo
         live = (lf.x >= 0) & (lf.x < self.width) & (lf.y >= 0) & (lf.y < self.height)
         if gl.LINE_STIPPLE in self.enables:
             r, pattern = self.line_stipple

@@ -526,3 +526,16 @@ def test_point_distance_attenuation_and_clamp():
     assert lit(ctx) == {(i, j) for i in (7, 8, 9) for j in (7, 8, 9)}
     ctx.PointParameterf(gl.POINT_SIZE_MIN, -1.0)
     assert ctx.GetError() == gl.INVALID_VALUE
+
+
+def test_draw_stats_count_segments_and_points():
+    ctx = ctx_ortho()
+    ctx.draw(gl.LINE_LOOP, np.float32([[1, 1], [30, 1], [5, 5]]))    # one leaves the volume
+    st = ctx.last_draw
+    assert (st.primitives, st.segments, st.clipped) == (1, 3, 2)
+    ctx.draw(gl.POINTS, np.float32([[1, 1], [30, 1], [5, 5]]))
+    assert (ctx.last_draw.points, ctx.last_draw.clipped) == (2, 1)
+    ctx.PolygonMode(gl.FRONT_AND_BACK, gl.LINE)
+    ctx.draw(gl.QUADS, np.float32(RECT))
+    assert ctx.last_draw.segments == 4
+    assert ctx.totals.segments == 7 and ctx.totals.points == 2
