@@ -296,3 +296,51 @@ def test_logic_op_state_key():
     assert state_key(fb, st)[3] is None and state_key(fb, st)[6] is None   # COPY
     st.logic_op.op = gl.NAND
     assert state_key(fb, st)[6] == gl.NAND
+
+
+@pytest.mark.parametrize("be", BACKENDS)
+def test_stencil_never_and_depth_never(be):
+    # Stencil NEVER: every fragment fails and takes sfail (INCR): the count of fragments.
+    fb = Framebuffer(2, 1, stencil=True)
+    st = FragmentOpsState()
+    st.stencil.enabled = True
+    st.stencil.set_func(gl.NEVER, 0, 0xFF)
+    st.stencil.set_op(gl.INCR, gl.KEEP, gl.KEEP)
+    cnt = apply_fragment_ops(fb, frags([0, 0, 1], [0, 0, 0]), np.ones((3, 4), np.float32), st,
+                             backend=be)
+    assert fb.stencil[0].tolist() == [2, 1] and cnt.killed_stencil == 3 and cnt.passed == 0
+    # Stencil passes, depth NEVER: dpfail (REPLACE with ref 9) on every fragment.
+    st.stencil.set_func(gl.ALWAYS, 9, 0xFF)
+    st.stencil.set_op(gl.KEEP, gl.REPLACE, gl.ZERO)
+    st.depth.enabled = True
+    st.depth.func = gl.NEVER
+    cnt = apply_fragment_ops(fb, frags([0, 1], [0, 0]), np.ones((2, 4), np.float32), st,
+                             backend=be)
+    assert fb.stencil[0].tolist() == [9, 9] and cnt.killed_depth == 2
+
+
+def test_logic_ops_random_overlaps_engines_identical():
+    rng = np.random.default_rng(7)
+    n = 500
+    x, y = rng.integers(0, 3, n), rng.integers(0, 2, n)
+    rgba = rng.uniform(0, 1, (n, 4)).astype(np.float32)
+    for op in (gl.XOR, gl.NAND, gl.OR_REVERSE, gl.EQUIV):
+        out = []
+        for be in BACKENDS:
+            fb = Framebuffer(3, 2)
+            fb.color[:] = rng.integers(0, 256, (2, 3, 4), dtype=np.uint8) if be == "numpy" \
+                else out[0][1]
+            start = fb.color.copy()
+            st = FragmentOpsState()
+            st.logic_op.enabled = True
+            st.logic_op.op = op
+            apply_fragment_ops(fb, frags(x, y), rgba, st, backend=be)
+            out.append((fb.color.copy(), start))
+        assert out[0][0].tobytes() == out[1][0].tobytes()
+        # and against a per-fragment Python loop over Table 4.2
+        ref = out[0][1].astype(int).copy()
+        s8 = np.floor(np.clip(rgba.astype(np.float64), 0, 1) * 255 + 0.5).astype(int)
+        for i in range(n):
+            for c in range(4):
+                ref[y[i], x[i], c] = truth_table_op(op, s8[i, c], ref[y[i], x[i], c])
+        assert np.array_equal(out[0][0], ref)
