@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._kernel_cache import jit
+from .._kernel_cache import jit, run_lanes
 
 __all__ = [
     "DEFAULT_SUBPIXEL_BITS",
@@ -305,8 +305,10 @@ def perspective_weights(bary: np.ndarray, tri: np.ndarray, inv_w: np.ndarray,
     """
     if engine == "numba":
         out = np.empty((bary.shape[0], 3), np.float64)
-        _weights_kernel(np.ascontiguousarray(bary), np.ascontiguousarray(tri),
-                        np.ascontiguousarray(inv_w, np.float64), out)
+        bary, tri = np.ascontiguousarray(bary), np.ascontiguousarray(tri)
+        inv_w = np.ascontiguousarray(inv_w, np.float64)
+        run_lanes(lambda a, b: _weights_kernel(bary[a:b], tri[a:b], inv_w, out[a:b]),
+                  bary.shape[0])
         return out
     wb = bary * inv_w[tri]
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -333,8 +335,10 @@ def interpolate_weighted(p: np.ndarray, tri: np.ndarray, values: np.ndarray,
     """
     if engine == "numba":
         out = np.empty((p.shape[0], values.shape[2]), np.float32)
-        _weighted_kernel(np.ascontiguousarray(p), np.ascontiguousarray(tri),
-                         np.ascontiguousarray(values, np.float32), out)
+        p, tri = np.ascontiguousarray(p), np.ascontiguousarray(tri)
+        values = np.ascontiguousarray(values, np.float32)
+        run_lanes(lambda a, b: _weighted_kernel(p[a:b], tri[a:b], values, out[a:b]),
+                  p.shape[0])
         return out
     v = values[tri].astype(np.float64)              # (N, 3, C)
     out = p[:, 0:1] * v[:, 0]

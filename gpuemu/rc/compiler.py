@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._kernel_cache import jit, jit_generated
+from .._kernel_cache import jit, jit_generated, run_lanes
 from . import ir, ops
 from .plan import input_channels, make_plan
 
@@ -191,7 +191,7 @@ def compile_kernel(prog: ir.Program, hardware: bool, present: tuple = ()):
     if fn is None:
         ns = dict(_nb_namespace())
         ns.update(consts)
-        fn = jit_generated(src, "kernel", ns, "rc", "<rc kernel>", fastmath=False)
+        fn = jit_generated(src, "kernel", ns, "rc", "<rc kernel>", fastmath=False, nogil=True)
         _CACHE[key] = fn
     return fn
 
@@ -214,8 +214,11 @@ def run_compiled(prog: ir.Program, registers: dict, consts: np.ndarray,
     present = tuple(k for k in REGISTER_INPUTS if k in registers)
     arrays = [np.ascontiguousarray(registers[k], np.float32) for k in present]
     fn = compile_kernel(prog, hardware, present)
-    out = np.empty((arrays[0].shape[0], 4), np.float32)
-    fn(*arrays, np.ascontiguousarray(consts), out)
+    n = arrays[0].shape[0]
+    out = np.empty((n, 4), np.float32)
+    consts = np.ascontiguousarray(consts)
+    # fragments are independent: threads on contiguous chunks give the same bits
+    run_lanes(lambda a, b: fn(*[x[a:b] for x in arrays], consts, out[a:b]), n)
     return out
 
 

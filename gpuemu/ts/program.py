@@ -5,6 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from .._kernel_cache import run_lanes
 from . import ir
 from .consistency import analyse
 from .formatter import format_program
@@ -202,7 +203,15 @@ class TextureShader:
             pk = textures[u].packed()
             args += [pk.texels, pk.levels, pk.iparams, pk.fparams]
         lo, hi = np.float32(min(self.depth_range)), np.float32(max(self.depth_range))
-        kern(n, params, lo, hi, keep, depth_out, *tcs, *lds, *shs, *rgs, *args)
+        per_lane = tcs + lds + shs + rgs
+
+        def call(a, b):
+            # lanes a..b of every full-size array (the empty placeholders stay as they are)
+            rows = [x[a:b] if x.shape[0] == n else x for x in per_lane]
+            kern(b - a, params, lo, hi, keep[a:b], depth_out[a:b] if has_dr else depth_out,
+                 *rows, *args)
+
+        run_lanes(call, n)
         rgba = {u: rgs[u] for u in want}
         shader = {p.unit: (shs[p.unit] if shs[p.unit].shape[0] == n else
                            np.zeros((n, 4), np.float32)) for p in plans

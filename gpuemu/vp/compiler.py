@@ -18,7 +18,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 
-from .._kernel_cache import KernelCache, jit_generated
+from .._kernel_cache import KernelCache, jit_generated, run_lanes
 from . import ir, ops
 from .interpreter import liveness, source_components
 
@@ -74,7 +74,12 @@ class CompiledKernel:
         args = [np.ascontiguousarray(attribs[i]) if i in attribs else np.ascontiguousarray(default)
                 for i in self.attribs]
         outs = [np.empty((n, 4), np.float32) for _ in self.outputs]
-        self.func(n, params, *args, *outs)
+        if self.state_program or n == 0:
+            self.func(n, params, *args, *outs)      # a VSP writes params: one call, in order
+        else:
+            # vertices are independent (params only read): threads on contiguous chunks
+            run_lanes(lambda a, b: self.func(b - a, params, *[x[a:b] for x in args],
+                                             *[o[a:b] for o in outs]), n)
         return dict(zip(self.outputs, outs))
 
 

@@ -298,3 +298,97 @@ def test_kernel_of_another_package_sees_edits_to_its_callees_in_other_files(tmp_
         "import numba\n\n@numba.njit\ndef helper(x):\n    return x + 2\n")
     third = run()
     assert third["value"] == 3 and third["hits"] == 0
+
+
+# ---------------------------------------------------------------------------------------------
+# lanes on several threads
+
+
+def test_lane_chunks_cover_every_lane_once():
+    assert kc.lane_chunks(10, threads=4, min_lanes=100) == [(0, 10)]
+    assert kc.lane_chunks(0, threads=4, min_lanes=1) == [(0, 0)]
+    for n, t, m in ((100, 3, 10), (7, 8, 1), (65536, 2, 32768), (65535, 2, 32768)):
+        ch = kc.lane_chunks(n, threads=t, min_lanes=m)
+        assert ch[0][0] == 0 and ch[-1][1] == n
+        assert all(a[1] == b[0] for a, b in zip(ch, ch[1:]))
+        assert len(ch) == max(1, min(t, n // m))
+        assert all(b - a >= m for a, b in ch) or len(ch) == 1
+
+
+def test_run_lanes_calls_every_chunk_and_raises_errors():
+    seen = []
+    kc.run_lanes(lambda a, b: seen.append((a, b)), 100, threads=4, min_lanes=10)
+    assert sorted(seen) == kc.lane_chunks(100, 4, 10) and len(seen) == 4
+
+    def boom(a, b):
+        if a > 0:
+            raise RuntimeError("chunk failed")
+
+    with pytest.raises(RuntimeError, match="chunk failed"):
+        kc.run_lanes(boom, 100, threads=4, min_lanes=10)
+
+
+def test_thread_count_from_environment(monkeypatch):
+    monkeypatch.setenv("GPUEMU_THREADS", "3")
+    assert kc.thread_count() == 3
+    monkeypatch.setenv("GPUEMU_THREADS", "0")
+    assert kc.thread_count() == 1
+    monkeypatch.setenv("GPUEMU_THREADS", "many")
+    assert kc.thread_count() == 1
+
+
+def _bits(d):
+    return {k: np.asarray(v).view(np.uint8).tobytes() for k, v in d.items()}
+
+
+def test_threaded_kernels_give_the_bits_of_one_thread(monkeypatch):
+    # The vp, ts, rc and interpolation kernels split their lanes over threads; with tiny
+    # chunks (5 lanes, 3 threads) every result must equal the one-thread result bit for bit.
+    from gpuemu import programs, rc, ts, vp
+    from gpuemu.pipeline import raster
+    from gpuemu.ts.mintex import make_min_texture
+    from tests.gpuemu.ts.helpers import ramp_3d
+
+    rng = np.random.default_rng(7)
+    n = 101
+    vprog = vp.assemble(programs.read("weiler2002/cellproj.vp"), "weiler2002/cellproj.vp")
+    vin = {"OPOS": rng.normal(size=(n, 4)), "COL0": rng.random((n, 4)),
+           "TEX0": rng.random((n, 4))}
+    params = rng.normal(size=(96, 4)).astype(np.float32)
+    shader = ts.TextureShader(ts.assemble(programs.read("weiler2002/cellproj_geforce3.ts"),
+                                          "cellproj_geforce3.ts").program)
+    tex = {0: make_min_texture(8), 3: ramp_3d(8)}
+    tcs = {u: rng.uniform(-0.2, 1.2, (n, 4)).astype(np.float32) for u in range(4)}
+    comb = rc.assemble(programs.read("weiler2002/cellproj_geforce3.rc"), "cellproj_geforce3.rc")
+    regs = {"col0": rng.random((n, 4)).astype(np.float32),
+            "col1": rng.random((n, 4)).astype(np.float32),
+            "tex3": rng.uniform(-1.5, 1.5, (n, 4)).astype(np.float32)}
+    bary = rng.random((n, 3))
+    tri = rng.integers(0, 9, n)
+    inv_w = rng.random((9, 3)) + 0.5
+    values = rng.normal(size=(9, 3, 4)).astype(np.float32)
+
+    def run_all():
+        out = {f"vp{k}": v for k, v in
+               vprog.run(vin, params.copy(), engine="numba",
+                         outputs=("HPOS", "TEX0", "TEX1", "TEX2", "TEX3", "COL0")).items()}
+        r = shader.run(tcs, tex, engine="numba", outputs=(3,))
+        out["ts_rgba3"] = r.rgba[3]
+        out.update({f"ts_sh{u}": v for u, v in r.shader.items()})
+        out["rc"] = comb.run(regs, precision="hardware", engine="numba")
+        p = raster.perspective_weights(bary, tri, inv_w)
+        out["p"] = p
+        out["interp"] = raster.interpolate_weighted(p, tri, values)
+        return _bits(out)
+
+    monkeypatch.setenv("GPUEMU_THREADS", "1")
+    one = run_all()
+    monkeypatch.setenv("GPUEMU_THREADS", "3")
+    monkeypatch.setattr(kc, "MIN_LANES_PER_THREAD", 5)
+    seen = []
+    real = kc.lane_chunks
+    monkeypatch.setattr(kc, "lane_chunks", lambda *a, **k: seen.append(real(*a, **k)) or seen[-1])
+    many = run_all()
+    assert seen and all(len(c) == 3 for c in seen)        # every kernel did split
+    assert one.keys() == many.keys()
+    assert all(one[k] == many[k] for k in one), [k for k in one if one[k] != many[k]]
