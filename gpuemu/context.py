@@ -318,6 +318,8 @@ class Context(ArbFragmentProgramMixin):
         self.polygon_mode = {gl.FRONT: gl.FILL, gl.BACK: gl.FILL}
         self.polygon_offset = PolygonOffsetState()
         self.edge_flag = True
+        #: PolygonStipple as bits (32, 32) bool, [y mod 32, x mod 32]; initially all ones.
+        self.polygon_stipple = np.ones((32, 32), bool)
 
         # ---- current vertex attributes (conventional ones alias NV attributes, Table X.2)
         self.current = np.zeros((NUM_ATTRIBS, 4), np.float32)
@@ -392,6 +394,7 @@ class Context(ArbFragmentProgramMixin):
                 gl.FRAGMENT_PROGRAM_ARB, gl.STENCIL_TEST, gl.COLOR_LOGIC_OP, gl.INDEX_LOGIC_OP,
                 gl.POLYGON_OFFSET_FILL, gl.POLYGON_OFFSET_LINE, gl.POLYGON_OFFSET_POINT,
                 gl.LINE_STIPPLE, gl.POINT_SMOOTH, gl.LINE_SMOOTH, gl.POLYGON_SMOOTH,
+                gl.POLYGON_STIPPLE,
                 *FRAGMENT_CAPS, *_TEX_TARGETS}
 
     def _set_cap(self, cap: int, on: bool, what: str) -> None:
@@ -547,6 +550,20 @@ class Context(ArbFragmentProgramMixin):
         """PolygonOffset(factor, units) (§3.5.5)."""
         self.polygon_offset.factor = float(np.float32(factor))
         self.polygon_offset.units = float(np.float32(units))
+
+    @_gl_command
+    def PolygonStipple(self, pattern) -> None:
+        """PolygonStipple(pattern) (§3.5.2): 32 x 32 bits, unpacked like a bitmap with the
+        initial unpack state (rows of 4 bytes bottom to top, most significant bit first)."""
+        b = np.ascontiguousarray(pattern).reshape(-1).view(np.uint8)
+        if b.size < 128:
+            raise GLError(gl.INVALID_VALUE, f"PolygonStipple: 128 bytes needed, got {b.size}")
+        self.polygon_stipple = np.unpackbits(b[:128].reshape(32, 4), axis=1).astype(bool)
+
+    @_gl_command
+    def GetPolygonStipple(self) -> np.ndarray:
+        """The stipple packed back into 128 bytes (uint8), as PolygonStipple took it."""
+        return np.packbits(self.polygon_stipple, axis=1).reshape(-1)
 
     @_gl_command
     def PolygonMode(self, face: int, mode: int) -> None:
@@ -2285,6 +2302,12 @@ class Context(ArbFragmentProgramMixin):
         r = raster.rasterize(xw[tris], yw[tris], self.width, self.height,
                              subpixel_bits=self.subpixel_bits, engine=self.engine,
                              bounds=(vx, vy, vx + vw, vy + vh))
+        if gl.POLYGON_STIPPLE in self.enables and len(r):
+            # §3.5.2: a fragment is produced iff the stipple bit (x mod 32, y mod 32) is 1.
+            ok = self.polygon_stipple[np.asarray(r.y) % 32, np.asarray(r.x) % 32]
+            if not ok.all():
+                r = raster.RasterResult(r.x[ok], r.y[ok], r.tri[ok], r.bary[ok], r.dbdx,
+                                        r.dbdy)
         st.fragments = len(r) + sum(len(f) for f, _ in poly_batches)
         t3 = time.perf_counter()
         sec["raster"] = t3 - t2

@@ -539,3 +539,50 @@ def test_draw_stats_count_segments_and_points():
     ctx.draw(gl.QUADS, np.float32(RECT))
     assert ctx.last_draw.segments == 4
     assert ctx.totals.segments == 7 and ctx.totals.points == 2
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_vertex_program_point_size_and_front_colors(engine):
+    # FAITHFULNESS 6: o[PSIZ].x sizes points when VERTEX_PROGRAM_POINT_SIZE_NV is on; points
+    # use the front colors even with two-sided color.
+    prog = (b"!!VP1.0 MOV o[HPOS], v[0]; MOV o[COL0], v[3]; MOV o[BFC0], v[4];"
+            b" MOV o[PSIZ], v[6]; END")
+    ctx = Context(16, 16, color="float32", engine=engine, strict=True)
+    ctx.LoadProgramNV(gl.VERTEX_PROGRAM_NV, 1, len(prog), prog)
+    ctx.BindProgramNV(gl.VERTEX_PROGRAM_NV, 1)
+    ctx.Enable(gl.VERTEX_PROGRAM_NV)
+    ctx.Enable(gl.VERTEX_PROGRAM_TWO_SIDE_NV)
+    pos = np.float32([[-0.3125, -0.3125, 0, 1], [0.5, 0.5, 0, 1]])   # window (5.5, 5.5), (12, 12)
+    size = np.float32([[3, 0, 0, 1], [2, 0, 0, 1]])
+    ctx.draw(gl.POINTS, pos, color=np.float32([[1, 0, 0, 1]] * 2),
+             secondary_color=np.float32([[0, 1, 0]] * 2), attribs={6: size})
+    assert lit(ctx) == {(5, 5), (12, 12)}                                  # PointSize 1
+    ctx.Clear(gl.COLOR_BUFFER_BIT)
+    ctx.Enable(gl.VERTEX_PROGRAM_POINT_SIZE_NV)
+    ctx.draw(gl.POINTS, pos, color=np.float32([[1, 0, 0, 1]] * 2),
+             secondary_color=np.float32([[0, 1, 0]] * 2), attribs={6: size})
+    want = {(i, j) for i in (4, 5, 6) for j in (4, 5, 6)} | \
+        {(i, j) for i in (11, 12) for j in (11, 12)}
+    assert lit(ctx) == want
+    img = ctx.ReadPixels(0, 0, 16, 16, gl.RGBA, gl.FLOAT)
+    assert img[5, 5].tolist() == [1, 0, 0, 1]
+
+
+@pytest.mark.parametrize("engine", ENGINES)
+def test_polygon_stipple(engine):
+    # §3.5.2: bit (x mod 32, y mod 32); rows of 4 bytes from the bottom, MSB first. Row 0 =
+    # 0x80 0 0 0x01 (x = 0 and x = 31), row 1 = 0xF0 ... (x = 0..3), the rest zero.
+    pat = np.zeros((32, 4), np.uint8)
+    pat[0] = (0x80, 0, 0, 0x01)
+    pat[1] = (0xF0, 0, 0, 0)
+    ctx = ctx_ortho(40, 4, engine=engine)
+    ctx.PolygonStipple(pat)
+    ctx.Enable(gl.POLYGON_STIPPLE)
+    ctx.draw(gl.QUADS, np.float32([[0, 0], [40, 0], [40, 4], [0, 4]]))
+    assert lit(ctx) == {(0, 0), (31, 0), (32, 0)} | {(x, 1) for x in (0, 1, 2, 3, 32, 33,
+                                                                     34, 35)}
+    assert ctx.GetPolygonStipple().tobytes() == pat.tobytes()
+    # Lines are not polygon-stippled.
+    ctx.Clear(gl.COLOR_BUFFER_BIT)
+    ctx.draw(gl.LINES, np.float32([[0.5, 2.5], [10.5, 2.5]]))
+    assert lit(ctx) == {(x, 2) for x in range(10)}
