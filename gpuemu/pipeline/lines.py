@@ -251,6 +251,13 @@ def rasterize_lines(xw: np.ndarray, yw: np.ndarray, width: int = 1, *,
     half = one >> 1
     X = snap(np.asarray(xw).reshape(-1, 2), subpixel_bits)
     Y = snap(np.asarray(yw).reshape(-1, 2), subpixel_bits)
+    # The setup multiplies two coordinates: keep them below 2^30 grid units so int64 is exact
+    # (clipped segments lie within the viewport, at most 4096 pixels wide, so only a viewport
+    # placed far outside the window gets here).
+    if X.size and max(int(np.abs(X).max()), int(np.abs(Y).max())) >= 1 << 30:
+        raise ValueError("rasterize_lines: window coordinates beyond 2^30 sub-pixel units "
+                         f"({2 ** (30 - int(subpixel_bits))} pixels) cannot be rasterized "
+                         "exactly; move the viewport closer to the window")
     p = _setup(X, Y, width, one, half)
     emit = _emit_numba if engine == "numba" else _emit_numpy
     x, y, seg, k = emit(p, width, one, half)

@@ -6,6 +6,8 @@ from fractions import Fraction as F
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as hs
 
 from gpuemu.pipeline.lines import line_parameter, rasterize_lines, stipple_counters, \
     stipple_mask
@@ -124,3 +126,19 @@ def test_stipple_counter_and_mask():
     # pattern 0b0110 with repeat 2: b = floor(s / 2) mod 16.
     m = stipple_mask(np.arange(10), 2, 0b0110)
     assert m.tolist() == [False, False, True, True, True, True, False, False, False, False]
+
+
+@settings(max_examples=60, deadline=None)
+@given(hs.lists(hs.integers(-64, 64 * 20), min_size=4, max_size=4))
+def test_sub_pixel_segments_match_brute_force(c):
+    # Arbitrary 1/64-pixel coordinates (exact on the 8-bit grid): both engines.
+    p = np.asarray(c, np.float64) / 64.0
+    want = diamond_exit(p[:2], p[2:])
+    for engine in ENGINES:
+        _, got = run(p[:2], p[2:], engine)
+        assert set(got) == want and len(got) == len(want)
+
+
+def test_far_coordinates_are_refused():
+    with pytest.raises(ValueError, match="2\\^30"):
+        rasterize_lines(np.float32([[0, 5e6]]), np.float32([[0, 1]]))
