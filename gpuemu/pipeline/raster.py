@@ -142,7 +142,8 @@ def _count_kernel(X, Y, ex, ey, bias, area, i0, i1, j0, j1, one, half, counts):
 
 @jit(fastmath=False, nogil=True)
 def _fill_kernel(X, Y, ex, ey, bias, area, i0, i1, j0, j1, one, half, offsets,
-                 ox, oy, otri, obary):
+                 ox, oy, otri, obary, tbase):
+    # the triangles given are tbase, tbase + 1, ...; offsets index the whole output
     for t in range(X.shape[0]):
         if area[t] == 0:
             continue
@@ -158,17 +159,25 @@ def _fill_kernel(X, Y, ex, ey, bias, area, i0, i1, j0, j1, one, half, offsets,
                 if e0 + bias[t, 0] > 0 and e1 + bias[t, 1] > 0 and e2 + bias[t, 2] > 0:
                     ox[k] = i
                     oy[k] = j
-                    otri[k] = t
+                    otri[k] = t + tbase
                     obary[k, 0] = np.float64(e0) / a
                     obary[k, 1] = np.float64(e1) / a
                     obary[k, 2] = np.float64(e2) / a
                     k += 1
 
 
+#: Fewest triangles per thread for the two raster kernels (a triangle covers many pixels).
+MIN_TRIANGLES_PER_THREAD = 2048
+
+
 def _raster_numba(X, Y, ex, ey, bias, area, i0, i1, j0, j1, one, half):
     T = X.shape[0]
+    per_tri = (X, Y, ex, ey, bias, area, i0, i1, j0, j1)
     counts = np.zeros(T, np.int64)
-    _count_kernel(X, Y, ex, ey, bias, area, i0, i1, j0, j1, one, half, counts)
+    # Triangles are independent: contiguous ranges on threads count, then fill their own
+    # output rows (offsets from the prefix sum), so the result is the one-thread result.
+    run_lanes(lambda a, b: _count_kernel(*[x[a:b] for x in per_tri], one, half, counts[a:b]),
+              T, min_lanes=MIN_TRIANGLES_PER_THREAD)
     offsets = np.zeros(T, np.int64)
     if T:
         np.cumsum(counts[:-1], out=offsets[1:])
@@ -177,8 +186,9 @@ def _raster_numba(X, Y, ex, ey, bias, area, i0, i1, j0, j1, one, half):
     oy = np.empty(n, np.int32)
     otri = np.empty(n, np.int32)
     obary = np.empty((n, 3), np.float64)
-    _fill_kernel(X, Y, ex, ey, bias, area, i0, i1, j0, j1, one, half, offsets,
-                 ox, oy, otri, obary)
+    run_lanes(lambda a, b: _fill_kernel(*[x[a:b] for x in per_tri], one, half, offsets[a:b],
+                                        ox, oy, otri, obary, a),
+              T, min_lanes=MIN_TRIANGLES_PER_THREAD)
     return ox, oy, otri, obary
 
 

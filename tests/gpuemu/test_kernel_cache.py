@@ -367,6 +367,9 @@ def test_threaded_kernels_give_the_bits_of_one_thread(monkeypatch):
     tri = rng.integers(0, 9, n)
     inv_w = rng.random((9, 3)) + 0.5
     values = rng.normal(size=(9, 3, 4)).astype(np.float32)
+    xw = rng.uniform(-5, 45, (60, 3)).astype(np.float32)      # 60 triangles, some degenerate
+    yw = rng.uniform(-5, 35, (60, 3)).astype(np.float32)
+    xw[5] = xw[5, 0]
 
     def run_all():
         out = {f"vp{k}": v for k, v in
@@ -379,12 +382,15 @@ def test_threaded_kernels_give_the_bits_of_one_thread(monkeypatch):
         p = raster.perspective_weights(bary, tri, inv_w)
         out["p"] = p
         out["interp"] = raster.interpolate_weighted(p, tri, values)
+        rr = raster.rasterize(xw, yw, 40, 30)
+        out.update(rx=rr.x, ry=rr.y, rtri=rr.tri, rbary=rr.bary)
         return _bits(out)
 
     monkeypatch.setenv("GPUEMU_THREADS", "1")
     one = run_all()
     monkeypatch.setenv("GPUEMU_THREADS", "3")
     monkeypatch.setattr(kc, "MIN_LANES_PER_THREAD", 5)
+    monkeypatch.setattr(raster, "MIN_TRIANGLES_PER_THREAD", 5)
     seen = []
     real = kc.lane_chunks
     monkeypatch.setattr(kc, "lane_chunks", lambda *a, **k: seen.append(real(*a, **k)) or seen[-1])
