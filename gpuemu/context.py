@@ -366,7 +366,6 @@ class Context(ArbFragmentProgramMixin):
         #: then (Fragments, shaded rgba float32 (N, 4), keep bool (N,) or None).
         self.capture_fragments = False
         self.last_fragments = None
-        self._last_line_lod = None      # LOD function of the last rasterized line batch
 
     # ================================================================== errors
     def _record(self, e: GLError) -> None:
@@ -2420,7 +2419,7 @@ class Context(ArbFragmentProgramMixin):
         use_flags = attribs.edge is not None and cl.edge_flags_apply(mode)
         prov = asm.provoking if elements is None else elements[asm.provoking]
         col_slices = {k: slice(4 + 4 * i, 8 + 4 * i) for i, k in enumerate(names)}
-        out = {gl.LINE: ([], [], [], []), gl.POINT: ([], [], [], [])}   # rows, seg, prim
+        out = {gl.LINE: ([], [], []), gl.POINT: ([], [], [])}   # vertex rows, segs/pts, prims
         base = {gl.LINE: 0, gl.POINT: 0}
         for j in todo:
             ring = rings[j]
@@ -2438,7 +2437,7 @@ class Context(ArbFragmentProgramMixin):
             flags = attribs.edge[vr] if use_flags else np.ones(len(ring), bool)
             cr, cf = cl.clip_polygon_edges(R, flags)
             md = int(pmode[j])
-            rws, segs, prms, _ = out[md]
+            rws, segs, prms = out[md]
             n = cr.shape[0]
             if n < 3 and md == gl.LINE:
                 continue
@@ -2452,7 +2451,7 @@ class Context(ArbFragmentProgramMixin):
             prms.append(np.full(k.shape[0], j, np.int64))
             base[md] = b + n
         batches = []
-        for md, (rws, segs, prms, _) in out.items():
+        for md, (rws, segs, prms) in out.items():
             if not rws or not sum(len(p) for p in prms):
                 continue
             V = np.concatenate(rws).astype(np.float32)
@@ -2465,14 +2464,14 @@ class Context(ArbFragmentProgramMixin):
             if md == gl.LINE:
                 seg = np.concatenate(segs).astype(np.int64)
                 la = cl.LineAssembly(seg, pj, seg[:, 0])
-                f, off = self._line_fragments(tmp, fake, names, la, None, gl.LINES,
-                                              offset=o_prim[pj] if po.line else None,
-                                              prim_of_seg=pj)
+                f, off, line_lod = self._line_fragments(
+                    tmp, fake, names, la, None, gl.LINES,
+                    offset=o_prim[pj] if po.line else None, prim_of_seg=pj)
                 if self.active_fragment_shader() is None:
                     bound = self._bound_textures()
                     for u in vs["used_tex"]:
                         tex = bound.get(u)
-                        lam = None if tex is None else self._last_line_lod(u, tex)
+                        lam = None if tex is None else line_lod(u, tex)
                         if lam is not None:
                             f.lod[u] = lam
             else:
@@ -2592,15 +2591,17 @@ class Context(ArbFragmentProgramMixin):
         extra = ("PSIZ",) if mode == gl.POINTS else ()
         vs = self._vertex_attributes(attribs, n_run, st, t0, extra)
         vs["eye_source"] = attribs[A_POS] if mode == gl.POINTS else None
-        names, vattrs, clip = vs["names"], vs["vattrs"], vs["clip"]
+        names = vs["names"]
         sec = st.seconds
         t1 = vs["t1"]
         # Points and lines are never back facing: two-sided color keeps COL0 / COL1.
         names = [k for k in names if not k.startswith("BFC")]
+        line_lod = None
         if mode == gl.POINTS:
             frags, depth_offset = self._point_fragments(st, vs, names, pts, elements)
         else:
-            frags, depth_offset = self._line_fragments(st, vs, names, asm, elements, mode)
+            frags, depth_offset, line_lod = self._line_fragments(st, vs, names, asm, elements,
+                                                                 mode)
         t4 = time.perf_counter()
         sec["interpolate"] = (t4 - t1) - sec.get("geometry", 0.0) - sec.get("raster", 0.0)
         st.fragments = len(frags)
@@ -2608,7 +2609,6 @@ class Context(ArbFragmentProgramMixin):
             self._finish_draw(st)
             return
         early_keep: list = []
-        line_lod = self._last_line_lod if mode != gl.POINTS else None
 
         def lod_for(unit, texture):
             lam = None if line_lod is None else line_lod(unit, texture)
@@ -2666,7 +2666,8 @@ class Context(ArbFragmentProgramMixin):
         """Clip, window-transform, rasterize (diamond exit, width, stipple) and interpolate
         line segments; ``offset`` (float64 per segment) is a polygon offset for PolygonMode
         LINE, ``prim_of_seg`` the primitive number of each segment (default: LINES numbers
-        its segments, strips and loops are one primitive)."""
+        its segments, strips and loops are one primitive). Returns (Fragments, depth offset
+        or None, ``lod_fn(unit, texture)`` giving lambda' of the fragments or None)."""
         from .pipeline import clip_lines as cl
         from .pipeline.lines import line_parameter, rasterize_lines, stipple_counters, \
             stipple_mask
@@ -2753,8 +2754,7 @@ class Context(ArbFragmentProgramMixin):
             vals[:, 1] = rb[:, 4 + 4 * i:8 + 4 * i]
             return self._texture_lod(texture, rr, iw, vals)
 
-        self._last_line_lod = lod_fn
-        return frags, depth_offset
+        return frags, depth_offset, lod_fn
 
     def _fragment_stage(self, st: DrawStats, frags: Fragments, shader, bound, vp_mode: bool,
                         early_keep: list, t4: float, depth_offset=None) -> None:
