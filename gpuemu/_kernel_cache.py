@@ -523,13 +523,16 @@ def run_lanes(call: Callable[[int, int], Any], n: int, threads: int | None = Non
         call(0, n)
         return
     with _pool_lock:
-        if not _pool or _pool[0][1] < len(chunks):
+        # A forked child inherits the pool object but not its threads: make a new one there.
+        if not _pool or _pool[0][1] < len(chunks) or _pool[0][2] != os.getpid():
             from concurrent.futures import ThreadPoolExecutor
             if _pool:
-                _pool[0][0].shutdown(wait=False)
+                if _pool[0][2] == os.getpid():
+                    _pool[0][0].shutdown(wait=False)
                 _pool.clear()
             _pool.append((ThreadPoolExecutor(max_workers=len(chunks),
-                                             thread_name_prefix="gpuemu-lanes"), len(chunks)))
+                                             thread_name_prefix="gpuemu-lanes"), len(chunks),
+                          os.getpid()))
         pool = _pool[0][0]
     futures = [pool.submit(call, a, b) for a, b in chunks[1:]]
     call(*chunks[0])

@@ -398,3 +398,31 @@ def test_threaded_kernels_give_the_bits_of_one_thread(monkeypatch):
     assert seen and all(len(c) == 3 for c in seen)        # every kernel did split
     assert one.keys() == many.keys()
     assert all(one[k] == many[k] for k in one), [k for k in one if one[k] != many[k]]
+
+
+@pytest.mark.skipif(not hasattr(os, "fork"), reason="needs fork")
+def test_run_lanes_in_a_forked_child():
+    # The pool exists in the parent; the child must not wait for the parent's threads.
+    import warnings
+    kc.run_lanes(lambda a, b: None, 100, threads=2, min_lanes=10)
+    with warnings.catch_warnings():   # Python >= 3.12 warns about fork with threads running
+        warnings.simplefilter("ignore", DeprecationWarning)
+        pid = os.fork()
+    if pid == 0:                      # child: exit 0 only if the chunks all ran
+        seen = []
+        try:
+            kc.run_lanes(lambda a, b: seen.append(a), 100, threads=2, min_lanes=10)
+            os._exit(0 if sorted(seen) == [0, 50] else 1)
+        except BaseException:
+            os._exit(2)
+    for _ in range(200):
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        import time
+        time.sleep(0.05)
+    else:
+        os.kill(pid, 9)
+        os.waitpid(pid, 0)
+        pytest.fail("run_lanes hung in a forked child")
+    assert os.waitstatus_to_exitcode(status) == 0
