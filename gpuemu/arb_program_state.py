@@ -17,11 +17,10 @@ shader configuration).
 at every draw through :class:`ContextState`: matrices (the tops of the MODELVIEW, PROJECTION,
 TEXTURE and program-matrix stacks; the program matrices MATRIXi_ARB are NV_vertex_program's
 tracking matrices MATRIXi_NV, which ARB_vertex_program says they are), fog, depth range and
-texture environment colours. The context has no fixed-function lighting, so the lighting
-state those bindings name (materials, lights, light model) is kept here, with GL 1.4's
-entry points (``Materialfv``, ``Lightfv``, ``LightModelfv`` and their variants, section
-2.13.2) and initial values (Table 6.8-6.10); lights are transformed by the modelview matrix
-when specified (2.13.1).
+texture environment colours. The lighting state those bindings name (materials, lights,
+light model) is the one the fixed-function lighting reads: :class:`LightingState` and its
+GL 1.4 entry points (``Materialfv``, ``Lightfv``, ``LightModelfv``...) live in
+:mod:`gpuemu.pipeline.lighting`; this mixin inherits them.
 """
 from __future__ import annotations
 
@@ -31,6 +30,7 @@ import numpy as np
 
 from . import gl
 from .errors import GLError
+from .pipeline.lighting import MAX_LIGHTS, LightingCommands, LightingState
 
 __all__ = ["ArbFragmentProgramMixin", "ContextState", "LightingState"]
 
@@ -42,58 +42,6 @@ def _name(v) -> str:
 def _offset(text: str, line: int, column: int) -> int:
     """0-based character offset of a 1-based (line, column) position."""
     return sum(len(row) + 1 for row in text.split("\n")[: line - 1]) + column - 1
-
-
-# ------------------------------------------------------------------------------ lighting state
-_MATERIAL_PNAMES = {gl.AMBIENT: "ambient", gl.DIFFUSE: "diffuse", gl.SPECULAR: "specular",
-                    gl.EMISSION: "emission"}
-_LIGHT_COLOURS = {gl.AMBIENT: "ambient", gl.DIFFUSE: "diffuse", gl.SPECULAR: "specular"}
-MAX_LIGHTS = 8
-
-
-def _colour_from_int(v) -> np.ndarray:
-    """Table 2.9: a signed integer colour component maps to (2c + 1) / (2^32 - 1)."""
-    return (2.0 * np.asarray(v, np.float64) + 1.0) / (2.0 ** 32 - 1.0)
-
-
-class LightingState:
-    """GL 1.4 lighting state (section 2.13, Tables 6.8-6.10), for the ``state.material``,
-    ``state.light``, ``state.lightmodel`` and ``state.lightprod`` bindings.
-
-    Attributes
-    ----------
-    material : dict "front"/"back" -> dict name -> float64 (4,)
-        ambient (0.2, 0.2, 0.2, 1), diffuse (0.8, 0.8, 0.8, 1), specular and emission
-        (0, 0, 0, 1); ``shininess`` float.
-    lights : list of dict (MAX_LIGHTS)
-        ambient (0, 0, 0, 1); diffuse and specular (1, 1, 1, 1) for light 0, (0, 0, 0, 1)
-        else; position (0, 0, 1, 0) and spot direction (0, 0, -1) in eye coordinates; spot
-        exponent 0, cutoff 180; attenuation constant 1, linear 0, quadratic 0.
-    model_ambient : float64 (4,)
-        (0.2, 0.2, 0.2, 1).
-    local_viewer, two_side : bool
-    color_control : int
-        SINGLE_COLOR.
-    """
-
-    def __init__(self) -> None:
-        self.material = {f: {"ambient": np.array([0.2, 0.2, 0.2, 1.0]),
-                             "diffuse": np.array([0.8, 0.8, 0.8, 1.0]),
-                             "specular": np.array([0.0, 0.0, 0.0, 1.0]),
-                             "emission": np.array([0.0, 0.0, 0.0, 1.0]),
-                             "shininess": 0.0} for f in ("front", "back")}
-        self.lights = []
-        for i in range(MAX_LIGHTS):
-            on = np.array([1.0, 1.0, 1.0, 1.0]) if i == 0 else np.array([0.0, 0.0, 0.0, 1.0])
-            self.lights.append({"ambient": np.array([0.0, 0.0, 0.0, 1.0]), "diffuse": on.copy(),
-                                "specular": on.copy(), "position": np.array([0.0, 0.0, 1.0, 0.0]),
-                                "spot_direction": np.array([0.0, 0.0, -1.0]),
-                                "spot_exponent": 0.0, "spot_cutoff": 180.0,
-                                "attenuation": np.array([1.0, 0.0, 0.0])})
-        self.model_ambient = np.array([0.2, 0.2, 0.2, 1.0])
-        self.local_viewer = False
-        self.two_side = False
-        self.color_control = gl.SINGLE_COLOR
 
 
 class ContextState(Mapping):
@@ -192,7 +140,7 @@ class ContextState(Mapping):
         raise KeyError(key)
 
 
-class ArbFragmentProgramMixin:
+class ArbFragmentProgramMixin(LightingCommands):
     """GL entry points of ARB_fragment_program; mixed into :class:`gpuemu.Context`."""
 
     # Program objects: id -> FragmentProgram or None (a name that was bound but never loaded).
@@ -379,225 +327,3 @@ class ArbFragmentProgramMixin:
                           state=ContextState(self), engine=self.engine)
             st["binding"][st["bound"]] = b
         return b
-
-    # ================================================================== lighting state
-    # GL 1.4 section 2.13.2; the context does not light (docs/pipeline.md), but
-    # ARB_fragment_program's state bindings name this state (Tables X.2.2, X.2.3).
-    def _arb_lighting(self) -> LightingState:
-        li = self.__dict__.get("_arb_lighting_state")
-        if li is None:
-            li = LightingState()
-            self.__dict__["_arb_lighting_state"] = li
-        return li
-
-    def _material(self, face, pname, vals, ints: bool) -> None:
-        faces = {gl.FRONT: ("front",), gl.BACK: ("back",), gl.FRONT_AND_BACK: ("front", "back")}
-        if face not in faces:
-            raise GLError(gl.INVALID_ENUM, f"Material: face {_name(face)}")
-        li = self._arb_lighting()
-        if pname == gl.SHININESS:
-            v = float(vals[0])
-            if not 0.0 <= v <= 128.0:
-                raise GLError(gl.INVALID_VALUE, f"Material SHININESS {v} outside [0, 128]")
-            for f in faces[face]:
-                li.material[f]["shininess"] = v
-            return
-        names = {**{k: (n,) for k, n in _MATERIAL_PNAMES.items()},
-                 gl.AMBIENT_AND_DIFFUSE: ("ambient", "diffuse")}
-        if pname == gl.COLOR_INDEXES:
-            if len(vals) != 3:
-                raise GLError(gl.INVALID_VALUE, "Material COLOR_INDEXES needs 3 values")
-            return                              # colour-index lighting: no RGBA state
-        if pname not in names:
-            raise GLError(gl.INVALID_ENUM, f"Material: pname {_name(pname)}")
-        if len(vals) != 4:
-            raise GLError(gl.INVALID_ENUM, f"Material {_name(pname)} needs 4 values "
-                                           f"(Materialfv)")
-        c = _colour_from_int(vals) if ints else np.asarray(vals, np.float64)
-        for f in faces[face]:
-            for n in names[pname]:
-                li.material[f][n] = c.copy()
-
-    def Materialf(self, face: int, pname: int, param) -> None:
-        """Materialf(face, SHININESS, s) (allowed between Begin and End)."""
-        try:
-            if pname != gl.SHININESS:
-                raise GLError(gl.INVALID_ENUM, f"Materialf: pname {_name(pname)} needs "
-                                               "Materialfv")
-            self._material(face, pname, [param], False)
-        except GLError as e:
-            self._record(e)
-
-    Materiali = Materialf
-
-    def Materialfv(self, face: int, pname: int, params) -> None:
-        """Materialfv(face, pname, params): AMBIENT, DIFFUSE, SPECULAR, EMISSION,
-        AMBIENT_AND_DIFFUSE (4 values), SHININESS in [0, 128], COLOR_INDEXES."""
-        try:
-            self._material(face, pname, list(np.ravel(params)), False)
-        except GLError as e:
-            self._record(e)
-
-    def Materialiv(self, face: int, pname: int, params) -> None:
-        """Materialiv: colours converted from integers as Table 2.9 says."""
-        try:
-            self._material(face, pname, list(np.ravel(params)), pname != gl.SHININESS)
-        except GLError as e:
-            self._record(e)
-
-    def _light(self, light, pname, vals, ints: bool) -> None:
-        if getattr(self, "_in_begin", False):
-            raise GLError(gl.INVALID_OPERATION, "Light between Begin and End")
-        i = int(light) - gl.LIGHT0
-        if not 0 <= i < MAX_LIGHTS:
-            raise GLError(gl.INVALID_ENUM, f"Light: light {_name(light)}")
-        L = self._arb_lighting().lights[i]
-        scalar = {gl.SPOT_EXPONENT: ("spot_exponent", 0.0, 128.0),
-                  gl.SPOT_CUTOFF: ("spot_cutoff", 0.0, 90.0),
-                  gl.CONSTANT_ATTENUATION: ("attenuation", 0, None),
-                  gl.LINEAR_ATTENUATION: ("attenuation", 1, None),
-                  gl.QUADRATIC_ATTENUATION: ("attenuation", 2, None)}
-        if pname in scalar:
-            v = float(vals[0])
-            key, a, b = scalar[pname]
-            if key == "attenuation":
-                if v < 0:
-                    raise GLError(gl.INVALID_VALUE, f"Light {_name(pname)} {v} is negative")
-                L["attenuation"][a] = v
-            elif key == "spot_cutoff":
-                if not (0.0 <= v <= 90.0 or v == 180.0):
-                    raise GLError(gl.INVALID_VALUE, f"Light SPOT_CUTOFF {v} outside [0, 90] "
-                                                    "and not 180")
-                L[key] = v
-            else:
-                if not a <= v <= b:
-                    raise GLError(gl.INVALID_VALUE, f"Light SPOT_EXPONENT {v} outside [0, 128]")
-                L[key] = v
-            return
-        mv = self.matrices.modelview.top.astype(np.float64)
-        if pname in _LIGHT_COLOURS:
-            if len(vals) != 4:
-                raise GLError(gl.INVALID_ENUM, f"Light {_name(pname)} needs 4 values (Lightfv)")
-            L[_LIGHT_COLOURS[pname]] = (_colour_from_int(vals) if ints else
-                                        np.asarray(vals, np.float64))
-        elif pname == gl.POSITION:
-            if len(vals) != 4:
-                raise GLError(gl.INVALID_ENUM, "Light POSITION needs 4 values (Lightfv)")
-            # 2.13.1: transformed by the modelview matrix when specified (eye coordinates)
-            L["position"] = mv @ np.asarray(vals, np.float64)
-        elif pname == gl.SPOT_DIRECTION:
-            if len(vals) != 3:
-                raise GLError(gl.INVALID_ENUM, "Light SPOT_DIRECTION needs 3 values (Lightfv)")
-            # transformed by the upper leftmost 3x3 of the modelview matrix
-            L["spot_direction"] = mv[:3, :3] @ np.asarray(vals, np.float64)
-        else:
-            raise GLError(gl.INVALID_ENUM, f"Light: pname {_name(pname)}")
-
-    def Lightf(self, light: int, pname: int, param) -> None:
-        """Lightf(light, pname, param): SPOT_EXPONENT, SPOT_CUTOFF and the attenuations."""
-        try:
-            if pname in (gl.AMBIENT, gl.DIFFUSE, gl.SPECULAR, gl.POSITION, gl.SPOT_DIRECTION):
-                raise GLError(gl.INVALID_ENUM, f"Lightf: pname {_name(pname)} needs Lightfv")
-            self._light(light, pname, [param], False)
-        except GLError as e:
-            self._record(e)
-
-    Lighti = Lightf
-
-    def Lightfv(self, light: int, pname: int, params) -> None:
-        """Lightfv(light, pname, params); POSITION and SPOT_DIRECTION are transformed by the
-        current modelview matrix (2.13.1)."""
-        try:
-            self._light(light, pname, list(np.ravel(params)), False)
-        except GLError as e:
-            self._record(e)
-
-    def Lightiv(self, light: int, pname: int, params) -> None:
-        """Lightiv: colours converted from integers as Table 2.9 says."""
-        try:
-            self._light(light, pname, list(np.ravel(params)), True)
-        except GLError as e:
-            self._record(e)
-
-    def _light_model(self, pname, vals, ints: bool) -> None:
-        if getattr(self, "_in_begin", False):
-            raise GLError(gl.INVALID_OPERATION, "LightModel between Begin and End")
-        li = self._arb_lighting()
-        if pname == gl.LIGHT_MODEL_AMBIENT:
-            if len(vals) != 4:
-                raise GLError(gl.INVALID_ENUM, "LightModel LIGHT_MODEL_AMBIENT needs 4 values")
-            li.model_ambient = _colour_from_int(vals) if ints else np.asarray(vals, np.float64)
-        elif pname == gl.LIGHT_MODEL_LOCAL_VIEWER:
-            li.local_viewer = float(vals[0]) != 0.0
-        elif pname == gl.LIGHT_MODEL_TWO_SIDE:
-            li.two_side = float(vals[0]) != 0.0
-        elif pname == gl.LIGHT_MODEL_COLOR_CONTROL:
-            v = int(vals[0])
-            if v not in (gl.SINGLE_COLOR, gl.SEPARATE_SPECULAR_COLOR):
-                raise GLError(gl.INVALID_ENUM, f"LightModel COLOR_CONTROL {_name(v)}")
-            li.color_control = v
-        else:
-            raise GLError(gl.INVALID_ENUM, f"LightModel: pname {_name(pname)}")
-
-    def LightModelf(self, pname: int, param) -> None:
-        try:
-            if pname == gl.LIGHT_MODEL_AMBIENT:
-                raise GLError(gl.INVALID_ENUM, "LightModelf: LIGHT_MODEL_AMBIENT needs "
-                                               "LightModelfv")
-            self._light_model(pname, [param], False)
-        except GLError as e:
-            self._record(e)
-
-    LightModeli = LightModelf
-
-    def LightModelfv(self, pname: int, params) -> None:
-        """LightModelfv: LIGHT_MODEL_AMBIENT (4 values), LOCAL_VIEWER, TWO_SIDE,
-        COLOR_CONTROL."""
-        try:
-            self._light_model(pname, list(np.ravel(params)), False)
-        except GLError as e:
-            self._record(e)
-
-    def LightModeliv(self, pname: int, params) -> None:
-        try:
-            self._light_model(pname, list(np.ravel(params)), True)
-        except GLError as e:
-            self._record(e)
-
-    def GetMaterialfv(self, face: int, pname: int) -> np.ndarray | None:
-        """GetMaterialfv(FRONT or BACK, pname)."""
-        try:
-            f = {gl.FRONT: "front", gl.BACK: "back"}.get(face)
-            if f is None:
-                raise GLError(gl.INVALID_ENUM, f"GetMaterialfv: face {_name(face)}")
-            mat = self._arb_lighting().material[f]
-            if pname == gl.SHININESS:
-                return np.array([mat["shininess"]], np.float32)
-            if pname not in _MATERIAL_PNAMES:
-                raise GLError(gl.INVALID_ENUM, f"GetMaterialfv: pname {_name(pname)}")
-            return mat[_MATERIAL_PNAMES[pname]].astype(np.float32)
-        except GLError as e:
-            self._record(e)
-            return None
-
-    def GetLightfv(self, light: int, pname: int) -> np.ndarray | None:
-        """GetLightfv(light, pname): positions and directions in eye coordinates."""
-        try:
-            i = int(light) - gl.LIGHT0
-            if not 0 <= i < MAX_LIGHTS:
-                raise GLError(gl.INVALID_ENUM, f"GetLightfv: light {_name(light)}")
-            L = self._arb_lighting().lights[i]
-            if pname in _LIGHT_COLOURS:
-                v = L[_LIGHT_COLOURS[pname]]
-            else:
-                v = {gl.POSITION: L["position"], gl.SPOT_DIRECTION: L["spot_direction"],
-                     gl.SPOT_EXPONENT: [L["spot_exponent"]], gl.SPOT_CUTOFF: [L["spot_cutoff"]],
-                     gl.CONSTANT_ATTENUATION: [L["attenuation"][0]],
-                     gl.LINEAR_ATTENUATION: [L["attenuation"][1]],
-                     gl.QUADRATIC_ATTENUATION: [L["attenuation"][2]]}.get(pname)
-                if v is None:
-                    raise GLError(gl.INVALID_ENUM, f"GetLightfv: pname {_name(pname)}")
-            return np.asarray(v, np.float32)
-        except GLError as e:
-            self._record(e)
-            return None

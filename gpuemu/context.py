@@ -31,6 +31,8 @@ from . import gl
 from .arb_program_state import ArbFragmentProgramMixin
 from .errors import GLError
 from .pipeline import geometry, raster
+from .pipeline import lighting as _lighting
+from .pipeline import texgen as _texgen
 from .pipeline.clip_lines import LINE_MODES
 from .pipeline.fragments import Fragments
 from .pipeline.transform import MatrixStacks, frustum, ortho, rotate, scale, translate, \
@@ -62,6 +64,10 @@ FRAGMENT_CAPS = (gl.TEXTURE_SHADER_NV, gl.REGISTER_COMBINERS_NV, gl.FRAGMENT_SHA
 
 _TEX_TARGETS = (gl.TEXTURE_1D, gl.TEXTURE_2D, gl.TEXTURE_3D, gl.TEXTURE_CUBE_MAP,
                 gl.TEXTURE_RECTANGLE_NV)
+#: Caps of the conventional vertex stage (2.10.3, 2.10.4, 2.13): global ones and the
+#: per-texture-unit TEXTURE_GEN_{S,T,R,Q}.
+_LIGHT_CAPS = (gl.NORMALIZE, gl.RESCALE_NORMAL, gl.COLOR_MATERIAL,
+               *range(gl.LIGHT0, gl.LIGHT0 + _lighting.MAX_LIGHTS))
 
 
 @dataclass
@@ -291,6 +297,8 @@ class Context(ArbFragmentProgramMixin):
         # ---- per-fragment and texturing state (the fragment back end's dataclasses)
         self.ops = FragmentOpsState()
         self.tex_units = [TexUnitState() for _ in range(MAX_TEXTURE_UNITS)]
+        #: TexGen state per texture unit (2.10.4).
+        self.texgen = [_texgen.TexGenState() for _ in range(MAX_TEXTURE_UNITS)]
         self.fog = FogState()
         self._texenv_handlers: dict[int, object] = {}
         self.color_sum = False
@@ -393,7 +401,7 @@ class Context(ArbFragmentProgramMixin):
                 gl.FRAGMENT_PROGRAM_ARB, gl.STENCIL_TEST, gl.COLOR_LOGIC_OP, gl.INDEX_LOGIC_OP,
                 gl.POLYGON_OFFSET_FILL, gl.POLYGON_OFFSET_LINE, gl.POLYGON_OFFSET_POINT,
                 gl.LINE_STIPPLE, gl.POINT_SMOOTH, gl.LINE_SMOOTH, gl.POLYGON_SMOOTH,
-                gl.POLYGON_STIPPLE,
+                gl.POLYGON_STIPPLE, *_LIGHT_CAPS, *_texgen.ENABLES,
                 *FRAGMENT_CAPS, *_TEX_TARGETS}
 
     def _set_cap(self, cap: int, on: bool, what: str) -> None:
@@ -401,6 +409,15 @@ class Context(ArbFragmentProgramMixin):
             raise GLError(gl.INVALID_ENUM, f"{what}: {_enum_name(cap)} is not a capability")
         if cap in _TEX_TARGETS:
             self._fixed_unit(f"{what} of a texture target")
+        if cap in _texgen.ENABLES:
+            # per texture unit (2.10.4): the active unit's bit, not a global enable
+            self._fixed_unit(f"{what} of a texture coordinate generation")
+            self.texgen[self.active_texture].enabled[_texgen.ENABLES.index(cap)] = on
+            return
+        if cap == gl.COLOR_MATERIAL:
+            # the tracked values stay when tracking stops; tracking starts from the current
+            # color (2.13.3)
+            self._sync_color_material()
         if on:
             self.enables.add(cap)
         else:
@@ -432,6 +449,8 @@ class Context(ArbFragmentProgramMixin):
             self.fog.enabled = on
         elif cap == gl.COLOR_SUM:
             self.color_sum = on
+        elif cap == gl.COLOR_MATERIAL:
+            self._sync_color_material()
         elif cap in _TEX_TARGETS:
             u = self.tex_units[self.active_texture]
             t = set(u.enabled_targets)
@@ -452,7 +471,55 @@ class Context(ArbFragmentProgramMixin):
     def IsEnabled(self, cap: int) -> bool:
         if cap not in self._caps():
             raise GLError(gl.INVALID_ENUM, f"IsEnabled: {_enum_name(cap)} is not a capability")
+        if cap in _texgen.ENABLES:
+            return self._texgen_enabled(cap)
         return cap in self.enables
+
+    def _texgen_enabled(self, cap: int) -> bool:
+        u = min(self.active_texture, MAX_TEXTURE_UNITS - 1)
+        return self.texgen[u].enabled[_texgen.ENABLES.index(cap)]
+
+    # ================================================================== texture coordinate
+    # generation (2.10.4); the lighting commands come from pipeline.lighting.LightingCommands
+    def _texgen_call(self, coord, pname, vals, what: str) -> None:
+        self._fixed_unit(what)
+        _texgen.texgen_command(self.texgen[self.active_texture], coord, pname, vals,
+                               self.matrices.modelview.top)
+
+    @_gl_command
+    def TexGeni(self, coord: int, pname: int, param) -> None:
+        """TexGeni(coord, TEXTURE_GEN_MODE, mode) for the active texture unit."""
+        if pname != gl.TEXTURE_GEN_MODE:
+            raise GLError(gl.INVALID_ENUM, f"TexGeni: {_enum_name(pname)} needs TexGenfv")
+        self._texgen_call(coord, pname, [param], "TexGen")
+
+    TexGenf = TexGend = TexGeni
+
+    @_gl_command
+    def TexGenfv(self, coord: int, pname: int, params) -> None:
+        """TexGenfv(coord, pname, params): TEXTURE_GEN_MODE, OBJECT_PLANE or EYE_PLANE (the
+        eye plane is multiplied by the inverse of the current modelview matrix now)."""
+        self._texgen_call(coord, pname, params, "TexGen")
+
+    TexGeniv = TexGendv = TexGenfv
+
+    @_gl_command
+    def GetTexGenfv(self, coord: int, pname: int) -> np.ndarray:
+        """GetTexGenfv(coord, pname) of the active texture unit (eye plane: as stored)."""
+        self._fixed_unit("GetTexGen")
+        return _texgen.get_texgen(self.texgen[self.active_texture], coord,
+                                  pname).astype(np.float32)
+
+    @_gl_command
+    def GetTexGeniv(self, coord: int, pname: int) -> np.ndarray:
+        self._fixed_unit("GetTexGen")
+        return np.round(_texgen.get_texgen(self.texgen[self.active_texture], coord,
+                                           pname)).astype(np.int64)
+
+    @_gl_command
+    def GetTexGendv(self, coord: int, pname: int) -> np.ndarray:
+        self._fixed_unit("GetTexGen")
+        return _texgen.get_texgen(self.texgen[self.active_texture], coord, pname)
 
     # ================================================================== per-fragment state
     _COMPARE = (gl.NEVER, gl.LESS, gl.EQUAL, gl.LEQUAL, gl.GREATER, gl.NOTEQUAL, gl.GEQUAL,
@@ -1974,8 +2041,21 @@ class Context(ArbFragmentProgramMixin):
             gl.EDGE_FLAG: lambda: np.asarray([1.0 if self.edge_flag else 0.0]),
             gl.ALIASED_POINT_SIZE_RANGE: lambda: np.asarray([1.0, self.MAX_POINT_SIZE]),
             gl.ALIASED_LINE_WIDTH_RANGE: lambda: np.asarray([1.0, self.MAX_LINE_WIDTH]),
+            gl.MAX_LIGHTS: lambda: np.asarray([_lighting.MAX_LIGHTS]),
+            gl.LIGHT_MODEL_AMBIENT: lambda: self._arb_lighting().model_ambient,
+            gl.LIGHT_MODEL_LOCAL_VIEWER: lambda: np.asarray([float(
+                self._arb_lighting().local_viewer)]),
+            gl.LIGHT_MODEL_TWO_SIDE: lambda: np.asarray([float(self._arb_lighting().two_side)]),
+            gl.LIGHT_MODEL_COLOR_CONTROL: lambda: np.asarray(
+                [self._arb_lighting().color_control]),
+            gl.COLOR_MATERIAL_FACE: lambda: np.asarray(
+                [self._arb_lighting().color_material_face]),
+            gl.COLOR_MATERIAL_PARAMETER: lambda: np.asarray(
+                [self._arb_lighting().color_material_mode]),
         }
         f = table.get(pname)
+        if f is None and pname in _texgen.ENABLES:
+            return np.asarray([1.0 if self._texgen_enabled(pname) else 0.0])
         if f is None and pname in self._caps():
             return np.asarray([1.0 if pname in self.enables else 0.0])
         if f is None:
@@ -2157,16 +2237,31 @@ class Context(ArbFragmentProgramMixin):
             inputs = {i: np.ascontiguousarray(attribs[i]) for i in {0, *p[1].used_attribs}}
             out = self._run_program(p[1], inputs, outputs)
             return {k: np.asarray(v, np.float32) for k, v in out.items()}
-        if gl.LIGHTING in self.enables:
-            raise NotImplementedError("fixed-function lighting is not emulated "
-                                      "(docs/pipeline.md); use a vertex program")
         m = self.matrices
         eye = transform_points(m.modelview.top, attribs[A_POS])
         out = {"HPOS": transform_points(m.projection.top, eye),
                "COL0": attribs[A_COLOR], "COL1": attribs[A_SECONDARY].copy()}
+        lighting = gl.LIGHTING in self.enables
+        gen_units = [u for u in range(MAX_TEXTURE_UNITS) if self.texgen[u].active
+                     and f"TEX{u}" in outputs]
+        nf = None
+        if lighting or any(
+                mode in (gl.SPHERE_MAP, gl.REFLECTION_MAP, gl.NORMAL_MAP)
+                for u in gen_units for c, mode in enumerate(self.texgen[u].mode)
+                if self.texgen[u].enabled[c]):
+            nf = _lighting.transform_normals(
+                m.modelview.top, attribs[A_NORMAL], rescale=gl.RESCALE_NORMAL in self.enables,
+                normalize=gl.NORMALIZE in self.enables)
+        if lighting:
+            enabled = [i for i in range(_lighting.MAX_LIGHTS) if gl.LIGHT0 + i in self.enables]
+            s = _lighting.setup(self._arb_lighting(), enabled, gl.COLOR_MATERIAL in self.enables)
+            out.update(_lighting.light_vertices(eye, nf, attribs[A_COLOR], s, self.engine))
         for u in range(MAX_TEXTURE_UNITS):
             tm = m.texture[u].top
             tc = attribs[A_TEX0 + u]
+            if u in gen_units:
+                # generated before the texture matrix (2.10.2, 2.10.4)
+                tc = _texgen.generate(self.texgen[u], tc, attribs[A_POS], eye, nf)
             out[f"TEX{u}"] = tc if np.array_equal(tm, np.eye(4, dtype=np.float32)) \
                 else transform_points(tm, tc)
         f = self.fog
@@ -2191,12 +2286,16 @@ class Context(ArbFragmentProgramMixin):
         coordinate, texture coordinates of the used units (plus ``extra`` outputs)."""
         sec = st.seconds
         vp_mode = self._vp_enabled()
-        two_side = vp_mode and gl.VERTEX_PROGRAM_TWO_SIDE_NV in self.enables
+        lit = not vp_mode and gl.LIGHTING in self.enables
+        # two-sided colour selection: VP two-side mode, or two-sided lighting (2.13.1)
+        two_side = (vp_mode and gl.VERTEX_PROGRAM_TWO_SIDE_NV in self.enables) or \
+            (lit and self._arb_lighting().two_side)
         used_tex = self._used_tex_units()
         shader = self.active_fragment_shader()
-        # Only what the fragment stage reads: the secondary color when color sum applies,
-        # the fog coordinate when fog is on (a plugged configuration gets both).
-        need_sec = shader is not None or vp_mode or self.color_sum
+        # Only what the fragment stage reads: the secondary color when color sum applies
+        # (always with lighting, 3.9), the fog coordinate when fog is on (a plugged
+        # configuration gets both).
+        need_sec = shader is not None or vp_mode or self.color_sum or lit
         need_fog = shader is not None or self.fog.enabled
         cols = ["COL0"] + (["COL1"] if need_sec else [])
         names = cols + (["BFC" + c[3] for c in cols] if two_side else []) + \
@@ -2895,6 +2994,8 @@ class Context(ArbFragmentProgramMixin):
         """Texture environment, color sum and fog (the fragment back end's texenv)."""
         from .pipeline.texenv import texenv_shade
 
+        # 3.9: "If lighting is enabled the color sum stage is always applied"
         rgba = texenv_shade(frags, self.tex_units, bound, self.fog,
-                            self.color_sum, vp_mode=vp_mode)
+                            self.color_sum or (gl.LIGHTING in self.enables and not vp_mode),
+                            vp_mode=vp_mode)
         return rgba, None
