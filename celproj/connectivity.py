@@ -29,7 +29,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
+from gpuemu._kernel_cache import jit
 import numpy as np
 
 from .mesh import MeshError, TetMesh, format_indices
@@ -247,7 +247,7 @@ def compute_connectivity(mesh: TetMesh, convention: str = "standard") -> Connect
     return conn
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _cell_geometry(P, cells, S, faces, opposite, normals, offsets, area, grad, gconst, emax, degenerate):
     """Per cell: outward unit normals, plane offsets, face areas, gradient, constant term,
     longest edge and the degenerate flag (|V| <= 1e-10 l_max^3), in one pass."""

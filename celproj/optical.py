@@ -39,7 +39,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
+from gpuemu._kernel_cache import jit
 import numpy as np
 
 from .transfer import TransferFunction
@@ -227,7 +227,7 @@ D_CUT = 50.0
 DELTA_D = 0.5
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _interp1(x, xp, fp):
     n = xp.shape[0]
     if x <= xp[0]:
@@ -245,7 +245,7 @@ def _interp1(x, xp, fp):
     return fp[lo] + t * (fp[hi] - fp[lo])
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _ea_one(ts, rgb, tau, sf, sb, l, separate, escale, glx, glw, out):
     """Emission-absorption of one segment into out[0:4] (float64)."""
     out[0] = 0.0
@@ -338,7 +338,7 @@ def _ea_one(ts, rgb, tau, sf, sb, l, separate, escale, glx, glw, out):
     out[3] = -np.expm1(-Dacc)
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _ea_many(ts, rgb, tau, sf, sb, l, separate, escale, glx, glw, out):
     tmp = np.empty(4)
     for i in range(sf.shape[0]):

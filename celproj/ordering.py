@@ -32,7 +32,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
+from gpuemu._kernel_cache import jit
 import numpy as np
 
 from .mesh import TetMesh
@@ -88,7 +88,7 @@ def centroid_order(mesh: TetMesh, direction=None, eye=None) -> np.ndarray:
     return np.argsort(-_depth(mesh, direction, eye), kind="stable").astype(np.int64)
 
 
-@numba.njit(cache=False)
+@jit()
 def _relations(nb, nf, normals, offsets, r, eye, perspective, eps):
     m = nb.shape[0]
     rel = np.zeros((m, 4), np.int8)
@@ -133,7 +133,7 @@ def face_relations(mesh: TetMesh, direction=None, eye=None, conn=None, rel_eps: 
     raise ValueError("give exactly one of direction (orthographic) or eye (perspective)")
 
 
-@numba.njit(cache=False, inline="always")
+@jit(inline="always")
 def _heap_push(q, nheap, depth, t):
     """Push cell ``t`` onto the max-heap ``q[:nheap]`` keyed by ``depth``; new size."""
     j = nheap
@@ -150,7 +150,7 @@ def _heap_push(q, nheap, depth, t):
     return nheap + 1
 
 
-@numba.njit(cache=False)
+@jit()
 def _kahn(nb, rel, depth, use_heap):
     m = nb.shape[0]
     indeg = np.zeros(m, np.int64)

@@ -25,6 +25,7 @@ import time
 import weakref
 
 import numba
+from gpuemu._kernel_cache import jit
 import numpy as np
 from numba import prange
 
@@ -235,7 +236,7 @@ def _check_camera(camera: Camera):
 
 
 # ------------------------------------------------------------------ entry search (coverage)
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _edge(ia, ib, xw, yw, px, py):
     """Edge function of the directed edge ia -> ib at (px, py), with the symbolic perturbation
     p + (eps, -eps^2) deciding exact zeros (the emulated rasterizer's top-left rule, y up: a
@@ -260,7 +261,7 @@ def _edge(ia, ib, xw, yw, px, py):
     return sg * e, (sg if e > 0.0 else -sg)
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _entries(bv, bcell, bface, xw, yw, lamv, orient, W, H, count_only, ptr, e_lam, e_cell, e_face):
     """Front-facing boundary triangles covering each pixel centre (two passes: count, fill)."""
     fill = np.zeros(W * H, np.int64)
@@ -341,7 +342,7 @@ def _find_entries(setup: ReferenceSetup, mvp, vw, vh, length):
 
 
 # ------------------------------------------------------------------ segment integrals
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _tf_at(s, ts, rgb, tau, out):
     """Colour (out[0:3]) and extinction (out[3]) of the piecewise-linear TF at s (clamped)."""
     n = ts.shape[0]
@@ -371,7 +372,7 @@ def _tf_at(s, ts, rgb, tau, out):
     out[3] = tau[lo] + t * (tau[hi] - tau[lo])
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _insert(us, nu, u):
     """Insert u (0 < u < 1) into the sorted us[0:nu] (us[0] = 0, us[nu-1] = 1)."""
     k = nu - 1
@@ -383,7 +384,7 @@ def _insert(us, nu, u):
     return nu + 1
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _breaks(sf, sb, ts, us):
     """u in [0, 1] where the linear scalar sf -> sb crosses a TF control point (sorted)."""
     us[0] = 0.0
@@ -404,7 +405,7 @@ def _breaks(sf, sb, ts, us):
     return nu + 1
 
 
-@numba.njit(cache=False, fastmath=False, inline="always")
+@jit(fastmath=False, inline="always")
 def _emission_poly(ca, cb, h, ta, k, assoc, escale, pc):
     """Coefficients ``pc[0..2, c]`` (in the distance along a piece of length ``h``) of the
     emission term of one linear transfer-function piece from ``ca`` to ``cb``: associated
@@ -422,7 +423,7 @@ def _emission_poly(ca, cb, h, ta, k, assoc, escale, pc):
             pc[2, c] = 0.0
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _quad(h, pc, q0, q1, q2, assoc, escale, rem_after, t_stop, delta, econst, Z, gx, gw, st):
     """st[0:3] += int_0^h P(x) exp(-Q(x)) dx per channel, P(x) = pc[0] + pc[1] x + pc[2] x^2,
     Q(x) = q0 + q1 x + q2 x^2 (non-decreasing where it is an optical depth), by Gauss-Legendre
@@ -476,7 +477,7 @@ def _quad(h, pc, q0, q1, q2, assoc, escale, rem_after, t_stop, delta, econst, Z,
         x = xn
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _seg_ea(sf, sb, L, rem_after, ts, rgb, tau, assoc, escale, t_stop, delta, econst, Z, gx, gw,
             us, ca, cb, pc, st):
     """Emission-absorption of one segment, attenuated by the ray's optical depth st[3] so far."""
@@ -516,7 +517,7 @@ def _seg_ea(sf, sb, L, rem_after, ts, rgb, tau, assoc, escale, t_stop, delta, ec
                 return
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _dc_weight(z, mode, near, far, density):
     if mode == 0:
         if far == near:
@@ -526,7 +527,7 @@ def _dc_weight(z, mode, near, far, density):
     return math.exp(-density * (z - near)) if z > near else 1.0
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _seg_emission(sf, sb, L, za, zb, dc, dmode, near, far, density, continuous, ts, rgb, tau, assoc, escale,
                   delta, econst, Z, gx, gw, g3x, g3w, us, ca, cb, pc, st):
     """Emission only (dc False) or depth-cued emission of one segment into st[0:3] (exact for
@@ -579,7 +580,7 @@ def _seg_emission(sf, sb, L, za, zb, dc, dmode, near, far, density, continuous, 
                 st[c] += wt * (pc[0, c] + X * (pc[1, c] + X * pc[2, c]))
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _seg_absorption(sf, sb, L, ts, rgb, tau, us, ca, cb, st):
     nu = _breaks(sf, sb, ts, us)
     ds = sb - sf
@@ -592,7 +593,7 @@ def _seg_absorption(sf, sb, L, ts, rgb, tau, us, ca, cb, st):
         st[3] += 0.5 * (ca[3] + cb[3]) * h
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _seg_mip(sf, sb, ts, rgb, tau, ca, st):
     lo = min(sf, sb)
     hi = max(sf, sb)
@@ -620,7 +621,7 @@ def _seg_mip(sf, sb, ts, rgb, tau, ca, st):
         st[3] = u
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _seg_iso(sf, sb, lam_a, L, gx_, gy_, gz_, isov, icol, iop, lit, ldir, lcol, amb, clampl, t_stop, cu, ck,
              st):
     """Isosurface crossings of one segment, composited front to back into st (st[3] =
@@ -684,7 +685,7 @@ def _seg_iso(sf, sb, lam_a, L, gx_, gy_, gz_, isov, icol, iop, lit, ldir, lcol, 
 
 
 # ------------------------------------------------------------------ the walk
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _trace(o0, o1, o2, r0, r1, r2, lam_far, zo, z1, k0, k1, e_lam, e_cell, e_face,
            normals, offsets, neighbor, nface, grad, gconst, tie_tol, entry_tol, max_steps,
            model, ts, rgb, tau, assoc, escale, t_stop, delta, econst, Z, gx, gw, g3x, g3w,
@@ -832,7 +833,7 @@ def _trace(o0, o1, o2, r0, r1, r2, lam_far, zo, z1, k0, k1, e_lam, e_cell, e_fac
             s_cur = s_x
 
 
-@numba.njit(cache=False, fastmath=False)
+@jit(fastmath=False)
 def _insertion_sort_entries(k0, k1, e_lam, e_cell, e_face):
     for a in range(k0 + 1, k1):
         lv = e_lam[a]
@@ -850,7 +851,7 @@ def _insertion_sort_entries(k0, k1, e_lam, e_cell, e_face):
         e_face[b] = fv
 
 
-@numba.njit(parallel=True, cache=False, fastmath=False)
+@jit(parallel=True, fastmath=False)
 def _render_rows(p0, p1, origin, r, lam_far, zo, z1, ptr, e_lam, e_cell, e_face,
                  normals, offsets, neighbor, nface, grad, gconst, tie_tol, entry_tol, max_steps,
                  model, ts, rgb, tau, assoc, escale, t_stop, tol, deltas, econsts, Zs, gx, gw, g3x, g3w,

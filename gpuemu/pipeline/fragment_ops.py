@@ -33,6 +33,7 @@ import math
 import numpy as np
 
 from .. import gl
+from .._kernel_cache import jit, jit_generated
 from .fragments import Fragments
 from .framebuffer import UNORM8_TO_FLOAT, Framebuffer, quantize_unorm8
 from .state import FragmentOpsState
@@ -419,42 +420,31 @@ def _kernel_source(key) -> str:
     return "\n".join(L) + "\n"
 
 
-_HELPERS: list = []
+@jit(fastmath=False)
+def _c01(v):
+    if v > _ZERO:
+        return min(v, _ONE)
+    return _ZERO
 
 
-def _helpers():
-    """numba and the scalar store helpers, compiled once and called from every kernel."""
-    if _HELPERS:
-        return _HELPERS[0]
-    import numba
-
-    @numba.njit(fastmath=False, cache=False)
-    def c01(v):
-        if v > _ZERO:
-            return min(v, _ONE)
-        return _ZERO
-
-    @numba.njit(fastmath=False, cache=False)
-    def q8(v):
-        if v > _ZERO:
-            x = np.float64(min(v, _ONE))
-            return np.uint8(math.floor(x * 255.0 + 0.5))
-        return np.uint8(0)
-
-    _HELPERS.append((numba, c01, q8))
-    return _HELPERS[0]
+@jit(fastmath=False)
+def _q8(v):
+    if v > _ZERO:
+        x = np.float64(min(v, _ONE))
+        return np.uint8(math.floor(x * 255.0 + 0.5))
+    return np.uint8(0)
 
 
 def _get_kernel(key):
     k = _KERNELS.get(key)
     if k is not None:
         return k
-    numba, c01, q8 = _helpers()
     src = _kernel_source(key)
-    ns = {"np": np, "ONE": _ONE, "ZERO": _ZERO, "c01": c01, "q8": q8, "min": min, "max": max,
+    ns = {"np": np, "ONE": _ONE, "ZERO": _ZERO, "c01": _c01, "q8": _q8, "min": min, "max": max,
           "minimum": min, "maximum": max}
-    exec(compile(src, f"<fragment_ops kernel {key!r}>", "exec"), ns)
-    k = numba.njit(fastmath=False, cache=False, nogil=True)(ns["ordered_kernel"])
+    # the disk cache keys the kernel by its source and these globals (gpuemu._kernel_cache)
+    k = jit_generated(src, "ordered_kernel", ns, "fragops", f"<fragment_ops kernel {key!r}>",
+                      fastmath=False, nogil=True)
     k.source = src  # kept for inspection / debugging
     _KERNELS[key] = k
     return k

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
+from .._kernel_cache import jit
 import numpy as np
 
 from .raster import snap
@@ -130,7 +130,7 @@ def _setup(X: np.ndarray, Y: np.ndarray, width: int, one: int, half: int):
                 skip=skip, count=count.astype(np.int64))
 
 
-@numba.njit(cache=False, fastmath=False, nogil=True)
+@jit(fastmath=False, nogil=True)
 def _fill_kernel(xmaj, lo, hi, step, p_maj, p_min, d_maj, d_min, tie, den, ncross, start, sx,
                  sy, skip, offsets, width, one, half, ox, oy, oseg, ok):
     for s in range(lo.shape[0]):

@@ -18,7 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-import numba
+from .._kernel_cache import jit
 import numpy as np
 
 from .raster import snap
@@ -60,7 +60,7 @@ def _corners(xw, yw, width, bits):
     return x0, y0
 
 
-@numba.njit(cache=False, fastmath=False, nogil=True)
+@jit(fastmath=False, nogil=True)
 def _fill_kernel(x0, y0, width, W, H, offsets, ox, oy, op):
     for p in range(x0.shape[0]):
         o = offsets[p]
