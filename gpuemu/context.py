@@ -2229,6 +2229,9 @@ class Context(ArbFragmentProgramMixin):
     def _vertex_stage(self, attribs: _Attribs, outputs: list[str]) -> dict:
         """Vertex program or fixed-function transform: output name -> float32 (N, 4)."""
         n = attribs.n
+        # COLOR_MATERIAL: the tracked material is the current color (2.13.3); store it so
+        # that state bindings read during this draw see it
+        self._sync_color_material()
         if self._vp_enabled():
             p = self.programs.get(self.bound_program)
             if p is None or p[0] != gl.VERTEX_PROGRAM_NV:
