@@ -45,7 +45,9 @@ def _stmt(op: str, dst: str, args: tuple) -> str:
     return f"    {op} {dst}, " + ", ".join(_arg(a) for a in args) + ";"
 
 
-def _pair(p: ir.Pair) -> list:
+def format_pair(p: ir.Pair) -> list:
+    """The ``!!ATIfs1.0`` statement lines of one colour/alpha instruction pair (one line when
+    both halves are the same instruction); also used by the debugger."""
     c, a = p.color, p.alpha
     if c is not None and a is not None and (c.op, c.dst, c.mod, c.sat, c.args) == \
             (a.op, a.dst, a.mod, a.sat, a.args):
@@ -87,6 +89,6 @@ def format_program(prog: ir.Program) -> str:
             src = f"{r.src_kind}{r.src}"
             out.append(f"    {r.op} r{r.dst}, {src}.{r.swizzle};")
         for pair in p.pairs:
-            out.extend(_pair(pair))
+            out.extend(format_pair(pair))
         out.append("EndPass;")
     return "\n".join(out) + "\n"

@@ -196,7 +196,7 @@ class AtiFragmentShader:
                 else:
                     v = route_coordinates(regs[r.src], r.swizzle)
                 if r.op == "SampleMap":
-                    v = self._sample(textures, r, v)
+                    v = self.sample_route(textures, r, v)
                 new[r.dst] = q(ops.range_clamp(v))
             regs = new
             if record:
@@ -253,7 +253,10 @@ class AtiFragmentShader:
         return out
 
     @staticmethod
-    def _sample(textures: dict, r: ir.Route, coords: np.ndarray) -> np.ndarray:
+    def sample_route(textures: dict, r: ir.Route, coords: np.ndarray) -> np.ndarray:
+        """The SampleMap of route ``r``: texture unit ``r.dst`` of ``textures`` sampled at
+        ``coords`` (float32 (4, N), s t r used), as both engines do it; float32 (4, N).
+        Public for the debugger (gpuemu.debugger.trace)."""
         tex = textures.get(r.dst)
         if tex is None:
             raise ValueError(f"SampleMap r{r.dst} samples texture unit {r.dst}, but no texture "

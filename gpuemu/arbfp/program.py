@@ -16,7 +16,7 @@ from . import compiler, interpreter, ir, ops
 from .formatter import format_instruction
 from .parser import DEFAULT_LIMITS, Limits, resources
 
-__all__ = ["FragmentProgram", "BoundFragmentProgram", "FragmentResult", "TraceRecord",
+__all__ = ["prepare_inputs", "FragmentProgram", "BoundFragmentProgram", "FragmentResult", "TraceRecord",
            "ENGINES", "resolve_params",
            "state_vector", "attribute_name"]
 
@@ -52,7 +52,7 @@ def attribute_name(key: str) -> str:
                      f"texcoordN, color, color.primary, color.secondary, position or fogcoord")
 
 
-def _prepare_inputs(program: ir.Program, inputs, n: int | None) -> tuple:
+def prepare_inputs(program: ir.Program, inputs, n: int | None) -> tuple:
     """-> (list of float32 (N, 4) per program attribute, N)."""
     given = {}
     for key, value in (inputs or {}).items():
@@ -400,7 +400,7 @@ class FragmentProgram:
 
     # -- execution ---------------------------------------------------------------------------
     def _setup(self, inputs, env, local, state, n):
-        attribs, n = _prepare_inputs(self.program, inputs, n)
+        attribs, n = prepare_inputs(self.program, inputs, n)
         params = resolve_params(self.program, env, local, state, self.limits)
         return attribs, params, n
 

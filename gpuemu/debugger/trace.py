@@ -223,17 +223,17 @@ def vertex_trace(loaded, inputs: dict, params, lane: int, n: int, *,
     """
     from ..vp import ir
     from ..vp.formatter import format_instruction
-    from ..vp.program import _prepare_attribs, _prepare_params
+    from ..vp.program import prepare_attribs, prepare_params
 
     prog = loaded.objects["vp"]
-    p32 = _prepare_params(params)
+    p32 = prepare_params(params)
     state_prog = prog.program.is_state_program
     if state_prog:
         v0 = inputs[0][lane] if 0 in inputs else np.zeros(4)
         records = prog.trace(None, p32, v0=v0, rounding=rounding)
         attribs = {0: np.asarray(v0, np.float32)[None]}
     else:
-        attribs, _ = _prepare_attribs(inputs)
+        attribs, _ = prepare_attribs(inputs)
         records = prog.trace(inputs, p32, lane=lane, rounding=rounding)
     initial = {}
     for i in range(ir.NUM_TEMPS):
@@ -411,7 +411,7 @@ def _rc_steps(loaded, rc, regs_in: dict, precision, const_over, steps, initial, 
     if hardware:
         from ..rc import ops as rcops
         stc, fin = rcops.quantize9(stc), rcops.quantize9(fin)
-    loaded_regs = rc._load(regs_in, hardware)     # the same register load the engines do
+    loaded_regs = rc.load_registers(regs_in, hardware)     # the same register load the engines do
     cur = dict(initial)
     for st in steps:
         for c in st.changes:
@@ -467,8 +467,8 @@ def _rc_steps(loaded, rc, regs_in: dict, precision, const_over, steps, initial, 
                 flags |= fl
             prev[k] = val
         try:
-            desc = " ".join(x.strip() for x in rcfmt._portion(stage.rgb, False, "")
-                            + rcfmt._portion(stage.alpha, True, "")
+            desc = " ".join(x.strip() for x in rcfmt.format_portion(stage.rgb, False, "")
+                            + rcfmt.format_portion(stage.alpha, True, "")
                             if not x.strip().startswith("discard")) or "(writes nothing)"
         except Exception:  # pragma: no cover - formatter internals changed
             desc = ""
@@ -538,7 +538,7 @@ def _afs_steps(loaded, afs, fin, textures, prm, precision, cnd0, lane, steps, in
                 if textures.get(r.dst) is None:
                     raise UsageError(f"SampleMap r{r.dst} samples texture unit {r.dst}, which has "
                                      f"no texture: give one with --texture {r.dst}=SPEC")
-                v = afs._sample(textures, r, v)
+                v = afs.sample_route(textures, r, v)
                 details.append(("texel (texenv RGBA)", v[:, 0].copy()))
             new[r.dst] = q(aops.range_clamp(v))
             routed.append((r, details))
@@ -568,7 +568,7 @@ def _afs_steps(loaded, afs, fin, textures, prm, precision, cnd0, lane, steps, in
                             lines.append(x)
                             srcs.append(s)
             try:
-                text = " ".join(x.strip() for x in afsfmt._pair(pair)).rstrip(";")
+                text = " ".join(x.strip() for x in afsfmt.format_pair(pair)).rstrip(";")
             except Exception:  # pragma: no cover
                 text = op.op
             regs = run_pass_interpreter(air.Pass((), (pair,)), None, regs, consts, col,
@@ -592,7 +592,7 @@ def arbfp_inputs(fin: dict) -> dict:
 
 def _arbfp_steps(loaded, fin, prm, textures, lane, steps, initial, outputs):
     from ..arbfp import ir as air
-    from ..arbfp.program import _prepare_inputs
+    from ..arbfp.program import prepare_inputs
 
     fp = loaded.objects["arbfp"]
     prog = fp.program
@@ -600,7 +600,7 @@ def _arbfp_steps(loaded, fin, prm, textures, lane, steps, initial, outputs):
     lods = {u: np.asarray(v, np.float32) for u, v in fin["lods"].items()}
     records = fp.trace(inputs, textures, lane=lane, env=prm.get("env"), local=prm.get("local"),
                        lods=lods, n=fin["n"])
-    attribs, _ = _prepare_inputs(prog, inputs, fin["n"])
+    attribs, _ = prepare_inputs(prog, inputs, fin["n"])
     for name, a in zip(prog.attribs, attribs):
         initial[name] = np.asarray(a[lane], np.float32)
     for i in range(prog.num_temps):

@@ -56,7 +56,9 @@ def _out(name: str, alpha: bool) -> str:
     return name + (".a" if alpha else ".rgb")
 
 
-def _portion(p: ir.Portion, alpha: bool, indent: str) -> list:
+def format_portion(p: ir.Portion, alpha: bool, indent: str) -> list:
+    """The ``!!RC1.0`` lines of one portion (``alpha``: the alpha portion), each prefixed by
+    ``indent``; also used by the debugger to describe a stage."""
     lines = []
     zero = ir.ZERO_INPUT_ALPHA if alpha else ir.ZERO_INPUT_RGB
     one = ir.Input("zero", zero.usage, "unsigned_invert")
@@ -115,7 +117,7 @@ def format_program(prog: ir.Program) -> str:
             if _portion_is_zeroed(p, alpha) and not (both_zero and name == "rgb"):
                 continue
             out.append(f"  {name} {{")
-            out.extend(_portion(p, alpha, "    "))
+            out.extend(format_portion(p, alpha, "    "))
             out.append("  }")
         out.append("}")
     f = prog.final

@@ -104,7 +104,15 @@ class RegisterCombiners:
                              f"{REGISTER_INPUTS} to fix the number of fragments")
         return n
 
-    def _load(self, registers: dict, hardware: bool) -> dict:
+    def load_registers(self, registers: dict, hardware: bool) -> dict:
+        """The combiners' register load, as both engines do it: each given register
+        (name -> (N, 4) float) clamped to [0, 1] on load and, with ``hardware``, quantised to
+        the 9-bit register precision. Public for the debugger (gpuemu.debugger.trace).
+
+        Returns
+        -------
+        dict name -> float32 (4, N)
+        """
         n = self._check(registers)
         regs = {}
         for name in ir.REGISTER_SLOTS:
@@ -166,7 +174,7 @@ class RegisterCombiners:
             from .compiler import run_compiled
             return run_compiled(self.program, registers, np.concatenate([st, fin[None]]),
                                 hardware)
-        regs = self._load(registers, hardware)
+        regs = self.load_registers(registers, hardware)
         if record:
             trace = []
             out = run_interpreter(self.program, regs, st, fin, hardware, None, trace)

@@ -14,7 +14,7 @@ import numpy as np
 from . import compiler, interpreter, ir, ops
 from .tracking import ParameterFile, fixed_function_position
 
-__all__ = ["VertexProgram", "TraceRecord", "ENGINES"]
+__all__ = ["VertexProgram", "TraceRecord", "ENGINES", "prepare_attribs", "prepare_params"]
 
 ENGINES = ("numpy", "numba")
 _XYZW = "xyzw"
@@ -52,7 +52,7 @@ def _output_index(key) -> int:
     return i
 
 
-def _prepare_attribs(inputs) -> tuple:
+def prepare_attribs(inputs) -> tuple:
     """Attribute arrays -> ({index: (n, 4) float32 flushed}, n)."""
     attribs = {}
     n = None
@@ -82,7 +82,9 @@ def _prepare_attribs(inputs) -> tuple:
     return attribs, (0 if n is None else n)
 
 
-def _prepare_params(params) -> np.ndarray:
+def prepare_params(params) -> np.ndarray:
+    """Program parameters (None, a ParameterFile or (96, 4) float) -> float32 (96, 4) flushed,
+    as every engine takes them."""
     if params is None:
         return np.zeros((ir.NUM_PARAMS, 4), np.float32)
     if isinstance(params, ParameterFile):
@@ -271,9 +273,9 @@ class VertexProgram:
             raise ValueError(f"{self.source}: a !!VSP1.0 program is run with execute(), not run()")
         _check_engine(engine)
         ops._check_rounding(rounding)
-        attribs, n = _prepare_attribs(inputs)
+        attribs, n = prepare_attribs(inputs)
         consumed = self._consumed(outputs)
-        p = _prepare_params(params)
+        p = prepare_params(params)
         hpos = ir.OUTPUT_INDEX["HPOS"]
         if engine == "numpy":
             got = interpreter.run(self.program, attribs, p, n, consumed, rounding)
@@ -318,7 +320,7 @@ class VertexProgram:
             raise ValueError(f"{self.source}: execute() runs !!VSP1.0 programs; use run()")
         _check_engine(engine)
         ops._check_rounding(rounding)
-        p = _prepare_params(params)
+        p = prepare_params(params)
         v = ops.flush_denormals(np.asarray(v0, np.float64).reshape(4))
         if engine == "numpy":
             return interpreter.execute_state_program(self.program, p, v, rounding)
@@ -349,14 +351,14 @@ class VertexProgram:
         list of TraceRecord
         """
         ops._check_rounding(rounding)
-        p = _prepare_params(params).copy()
+        p = prepare_params(params).copy()
         if self.program.is_state_program:
             attribs = {0: ops.flush_denormals(np.asarray(v0 if v0 is not None else (0, 0, 0, 0),
                                                          np.float64).reshape(1, 4))}
             n = 1
             lane = 0
         else:
-            attribs, n = _prepare_attribs(inputs)
+            attribs, n = prepare_attribs(inputs)
         if not 0 <= lane < max(n, 1):
             raise ValueError(f"lane {lane} outside 0..{n - 1}")
         one = {i: np.ascontiguousarray(a[lane:lane + 1].T) for i, a in attribs.items()}
