@@ -2254,7 +2254,7 @@ class Context(ArbFragmentProgramMixin):
                 if self.texgen[u].enabled[c]):
             nf = _lighting.transform_normals(
                 m.modelview.top, attribs[A_NORMAL], rescale=gl.RESCALE_NORMAL in self.enables,
-                normalize=gl.NORMALIZE in self.enables)
+                normalize=gl.NORMALIZE in self.enables, engine=self.engine)
         if lighting:
             enabled = [i for i in range(_lighting.MAX_LIGHTS) if gl.LIGHT0 + i in self.enables]
             s = _lighting.setup(self._arb_lighting(), enabled, gl.COLOR_MATERIAL in self.enables)
@@ -2264,7 +2264,8 @@ class Context(ArbFragmentProgramMixin):
             tc = attribs[A_TEX0 + u]
             if u in gen_units:
                 # generated before the texture matrix (2.10.2, 2.10.4)
-                tc = _texgen.generate(self.texgen[u], tc, attribs[A_POS], eye, nf)
+                tc = _texgen.generate(self.texgen[u], tc, attribs[A_POS], eye, nf,
+                                      self.engine)
             out[f"TEX{u}"] = tc if np.array_equal(tm, np.eye(4, dtype=np.float32)) \
                 else transform_points(tm, tc)
         f = self.fog

@@ -17,8 +17,9 @@ evaluated left to right (``(a0 b0 + a1 b1) + a2 b2``), unit vectors as ``v * (1 
 directions, cos(cutoff)) are computed once in float64 on the host and rounded to float32, so
 both engines read the same values. The two powers of the equation, ``(n.h)^srm`` and
 ``(d.s)^srl``, are NV_vertex_program's LIT power, ``EXP_z(srm * LOG_z(x))`` with the EXP/LOG
-approximations of :mod:`gpuemu.vp.ops` (|error| < 2^-22 relative on each, the VP spec allows
-2^-11): the GeForce3/4 generation ran the fixed-function T&L as vertex-program microcode, so
+approximations of :mod:`gpuemu.vp.ops` (|error| < 1.7e-7 on each, the VP spec allows 2^-11;
+the power's relative error is about 1e-6 + 2e-7 e, as the log error is scaled by the
+exponent e): the GeForce3/4 generation ran the fixed-function T&L as vertex-program microcode, so
 this is what the hardware's power was built from, and it uses only + - * / and exact bit
 operations (identical in NumPy and Numba). ``0^0 = 1`` and ``0^e = 0`` for ``e > 0``
 ("0 times anything is 0" of the VP multiply). Unlike LIT, the exponent is not clamped to
@@ -488,7 +489,7 @@ def normal_matrix(modelview, rescale: bool) -> np.ndarray:
 
 
 def transform_normals(modelview, normal, *, rescale: bool = False,
-                      normalize: bool = False) -> np.ndarray:
+                      normalize: bool = False, engine: str = "numpy") -> np.ndarray:
     """The final eye-space normals nf (2.10.3) of n vertices.
 
     Parameters
@@ -498,16 +499,23 @@ def transform_normals(modelview, normal, *, rescale: bool = False,
         Object-space normals (only x, y, z are read).
     rescale, normalize : bool
         RESCALE_NORMAL (folded into the matrix, see :func:`normal_matrix`) and NORMALIZE
-        (nf = n'' / |n''| in float32; a zero normal stays zero).
+        (nf = n'' * (1 / sqrt(n''.n'')) in float32; a zero normal stays zero).
+    engine : {"numpy", "numba"}
+        Bit-identical results.
 
     Returns
     -------
     float32 (n, 3)
-        ``(n0 A0j + n1 A1j) + n2 A2j`` per component, float32 (one implementation for both
-        engines).
+        ``(n0 A0j + n1 A1j) + n2 A2j`` per component, float32.
     """
     a = normal_matrix(modelview, rescale)
     n = np.asarray(normal, np.float32)
+    if engine == "numba":
+        out = np.empty((n.shape[0], 3), np.float32)
+        _normals_kernel(np.ascontiguousarray(n[:, :3]), a, bool(normalize), out)
+        return out
+    if engine != "numpy":
+        raise ValueError(f"engine must be 'numba' or 'numpy', not {engine!r}")
     x, y, z = n[:, 0], n[:, 1], n[:, 2]
     out = np.empty((n.shape[0], 3), np.float32)
     for j in range(3):
@@ -621,6 +629,20 @@ def _unit_s(x, y, z):
         inv = ONE / ln
         return x * inv, y * inv, z * inv
     return x * ZERO, y * ZERO, z * ZERO
+
+
+@numba.njit(cache=False, fastmath=False, error_model="numpy", nogil=True)
+def _normals_kernel(n, a, normalize, out):
+    for i in range(n.shape[0]):
+        x, y, z = n[i, 0], n[i, 1], n[i, 2]
+        tx = (x * a[0, 0] + y * a[1, 0]) + z * a[2, 0]
+        ty = (x * a[0, 1] + y * a[1, 1]) + z * a[2, 1]
+        tz = (x * a[0, 2] + y * a[1, 2]) + z * a[2, 2]
+        if normalize:
+            tx, ty, tz = _unit_s(tx, ty, tz)
+        out[i, 0] = tx
+        out[i, 1] = ty
+        out[i, 2] = tz
 
 
 @numba.njit(cache=False, fastmath=False, error_model="numpy", nogil=True)

@@ -4,8 +4,8 @@ functions, applied to the current texture coordinates before the texture matrix.
 
 All arithmetic is float32 in the spec's order (plane equations ``((p1 x + p2 y) + p3 z) + p4 w``);
 the EYE_LINEAR plane is transformed by the inverse modelview matrix when it is specified
-(float64, stored), and rounded to float32 once per draw. One implementation serves both
-engines (it is array code with no engine-specific kernel), so they agree bit for bit.
+(float64, stored), and rounded to float32 once per draw. A NumPy and a Numba implementation
+(``engine=``) give bit-identical results.
 
 Choices the spec leaves open (docs/pipeline.md):
 
@@ -16,6 +16,7 @@ Choices the spec leaves open (docs/pipeline.md):
 """
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from .. import gl
@@ -133,7 +134,7 @@ def reflection(eye: np.ndarray, nf: np.ndarray) -> np.ndarray:
 
 
 def generate(st: TexGenState, tc: np.ndarray, obj: np.ndarray, eye: np.ndarray,
-             nf: np.ndarray | None) -> np.ndarray:
+             nf: np.ndarray | None, engine: str = "numpy") -> np.ndarray:
     """The texture coordinates of one unit with generation applied.
 
     Parameters
@@ -145,12 +146,28 @@ def generate(st: TexGenState, tc: np.ndarray, obj: np.ndarray, eye: np.ndarray,
         Object and eye coordinates of the vertices.
     nf : float32 (n, 3) or None
         Final transformed normals (needed for SPHERE_MAP, REFLECTION_MAP and NORMAL_MAP).
+    engine : {"numpy", "numba"}
+        Bit-identical results.
 
     Returns
     -------
     float32 (n, 4), a new array.
     """
     out = np.array(np.broadcast_to(tc, (obj.shape[0], 4)), np.float32)
+    if engine == "numba":
+        n = obj.shape[0]
+        planes = np.zeros((4, 4), np.float32)
+        for c in range(4):
+            src = st.eye_plane if st.mode[c] == gl.EYE_LINEAR else st.object_plane
+            planes[c] = np.asarray(src[c], np.float64).astype(np.float32)
+        nn = np.zeros((n, 3), np.float32) if nf is None else \
+            np.ascontiguousarray(nf, np.float32)
+        _kernel(np.ascontiguousarray(obj, np.float32), np.ascontiguousarray(eye, np.float32),
+                nn, np.asarray(st.mode, np.int64), np.asarray(st.enabled, np.bool_), planes,
+                out)
+        return out
+    if engine != "numpy":
+        raise ValueError(f"engine must be 'numba' or 'numpy', not {engine!r}")
     r = sphere = None
     for c in range(4):
         if not st.enabled[c]:
@@ -177,3 +194,39 @@ def generate(st: TexGenState, tc: np.ndarray, obj: np.ndarray, eye: np.ndarray,
                               for k in (0, 1)]
                 out[:, c] = sphere[c]
     return out
+
+
+_OBJ, _EYE, _SPH, _REF, _NRM = (gl.OBJECT_LINEAR, gl.EYE_LINEAR, gl.SPHERE_MAP,
+                                gl.REFLECTION_MAP, gl.NORMAL_MAP)
+
+
+@numba.njit(cache=False, fastmath=False, error_model="numpy", nogil=True)
+def _kernel(obj, eye, nf, mode, enabled, planes, out):
+    for i in range(obj.shape[0]):
+        ex, ey, ez = eye[i, 0], eye[i, 1], eye[i, 2]
+        d = (ex * ex + ey * ey) + ez * ez
+        ln = np.sqrt(d)
+        inv = ONE / ln if ln > ZERO else ZERO
+        ux, uy, uz = ex * inv, ey * inv, ez * inv
+        nx, ny, nz = nf[i, 0], nf[i, 1], nf[i, 2]
+        nd = (nx * ux + ny * uy) + nz * uz
+        rx = ux - TWO * nx * nd
+        ry = uy - TWO * ny * nd
+        rz = uz - TWO * nz * nd
+        z1 = rz + ONE
+        m = TWO * np.sqrt((rx * rx + ry * ry) + z1 * z1)
+        for c in range(4):
+            if not enabled[c]:
+                continue
+            md = mode[c]
+            if md == _OBJ or md == _EYE:
+                v = obj if md == _OBJ else eye
+                out[i, c] = ((planes[c, 0] * v[i, 0] + planes[c, 1] * v[i, 1])
+                             + planes[c, 2] * v[i, 2]) + planes[c, 3] * v[i, 3]
+            elif md == _NRM:
+                out[i, c] = nf[i, c]
+            elif md == _REF:
+                out[i, c] = rx if c == 0 else (ry if c == 1 else rz)
+            else:
+                r = rx if c == 0 else ry
+                out[i, c] = r / m + HALF if m > ZERO else HALF

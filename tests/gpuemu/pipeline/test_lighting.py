@@ -312,3 +312,18 @@ def test_rescale_and_normalize():
     np.testing.assert_allclose(np.linalg.norm(u, axis=1), 1.0, rtol=1e-6)
     assert not np.any(np.isnan(L.transform_normals(A, np.zeros((2, 3), np.float32),
                                                     normalize=True)))
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1), rescale=st.booleans(), normalize=st.booleans())
+def test_normal_engines_bit_identical(seed, rescale, normalize):
+    rng = np.random.default_rng(seed)
+    M = np.eye(4)
+    M[:3, :] = rng.normal(size=(3, 4))
+    n = rng.normal(size=(30, 4)).astype(np.float32)
+    n[:4] = 0.0
+    a = L.transform_normals(M.astype(np.float32), n, rescale=rescale, normalize=normalize,
+                            engine="numpy")
+    b = L.transform_normals(M.astype(np.float32), n, rescale=rescale, normalize=normalize,
+                            engine="numba")
+    np.testing.assert_array_equal(a.view(np.uint32), b.view(np.uint32))

@@ -6,6 +6,8 @@ import math
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from gpuemu import gl
 from gpuemu.errors import GLError
@@ -99,3 +101,35 @@ def test_invalid_enum(coord, mode):
         T.texgen_command(st, coord, gl.TEXTURE_GEN_MODE, [mode], np.eye(4, dtype=np.float32))
     assert e.value.code == gl.INVALID_ENUM
     assert st.mode == [gl.EYE_LINEAR] * 4
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2 ** 32 - 1),
+       modes=st.lists(st.sampled_from(["off", "obj", "eye", "sph", "ref", "nrm"]),
+                      min_size=4, max_size=4))
+def test_engines_bit_identical(seed, modes):
+    rng = np.random.default_rng(seed)
+    n = 25
+    obj = rng.normal(size=(n, 4)).astype(np.float32)
+    eye = rng.normal(size=(n, 4)).astype(np.float32)
+    eye[:3, :3] = 0.0                                  # vertex at the eye: u = 0
+    nf = rng.normal(size=(n, 3)).astype(np.float32)
+    nf[3:5] = 0.0
+    eye[5, :3] = (0.0, 0.0, -2.0)                      # r = (0, 0, -1): m = 0
+    nf[5] = (0.0, 0.0, 0.0)
+    tc = rng.normal(size=(n, 4)).astype(np.float32)
+    st_ = T.TexGenState()
+    names = {"obj": gl.OBJECT_LINEAR, "eye": gl.EYE_LINEAR, "sph": gl.SPHERE_MAP,
+             "ref": gl.REFLECTION_MAP, "nrm": gl.NORMAL_MAP}
+    M = (np.eye(4) + 0.3 * rng.normal(size=(4, 4))).astype(np.float32)
+    for c, m in enumerate(modes):
+        coord = T.COORDS[c]
+        T.texgen_command(st_, coord, gl.OBJECT_PLANE, rng.normal(size=4), M)
+        T.texgen_command(st_, coord, gl.EYE_PLANE, rng.normal(size=4), M)
+        if m == "off" or (m == "sph" and c >= 2) or (m in ("ref", "nrm") and c == 3):
+            continue
+        T.texgen_command(st_, coord, gl.TEXTURE_GEN_MODE, [names[m]], M)
+        st_.enabled[c] = True
+    a = T.generate(st_, tc, obj, eye, nf, "numpy")
+    b = T.generate(st_, tc, obj, eye, nf, "numba")
+    np.testing.assert_array_equal(a.view(np.uint32), b.view(np.uint32))
