@@ -230,3 +230,58 @@ def test_lighting_state_queries_and_caps():
     ctx.ColorMaterial(gl.FRONT, gl.AMBIENT)
     ctx.End()
     assert ctx.GetError() == gl.INVALID_OPERATION
+
+
+def _lit_scene(engine):
+    ctx = Context(24, 24, color="float32", depth=False, engine=engine, strict=True)
+    rng = np.random.default_rng(7)
+    ctx.Enable(gl.LIGHTING)
+    ctx.LightModeli(gl.LIGHT_MODEL_TWO_SIDE, 1)
+    ctx.LightModeli(gl.LIGHT_MODEL_LOCAL_VIEWER, 1)
+    ctx.LightModeli(gl.LIGHT_MODEL_COLOR_CONTROL, gl.SEPARATE_SPECULAR_COLOR)
+    ctx.Materialfv(gl.FRONT_AND_BACK, gl.SPECULAR, [0.6, 0.5, 0.4, 1.0])
+    ctx.Materialf(gl.FRONT, gl.SHININESS, 33.0)
+    ctx.Materialf(gl.BACK, gl.SHININESS, 5.0)
+    ctx.Translatef(0.1, 0.0, -2.0)
+    for i in range(8):
+        ctx.Enable(gl.LIGHT0 + i)
+        ctx.Lightfv(gl.LIGHT0 + i, gl.DIFFUSE, list(rng.uniform(0, 0.4, 4)))
+        ctx.Lightfv(gl.LIGHT0 + i, gl.SPECULAR, list(rng.uniform(0, 0.4, 4)))
+        ctx.Lightfv(gl.LIGHT0 + i, gl.POSITION, list(np.r_[rng.uniform(-2, 2, 3), i % 2]))
+        if i % 3 == 0:
+            ctx.Lightf(gl.LIGHT0 + i, gl.SPOT_CUTOFF, 40.0)
+            ctx.Lightf(gl.LIGHT0 + i, gl.SPOT_EXPONENT, 9.0)
+            ctx.Lightfv(gl.LIGHT0 + i, gl.SPOT_DIRECTION, list(rng.normal(size=3)))
+        ctx.Lightf(gl.LIGHT0 + i, gl.LINEAR_ATTENUATION, 0.3)
+    ctx.Enable(gl.COLOR_MATERIAL)
+    ctx.Enable(gl.RESCALE_NORMAL)
+    ctx.MatrixMode(gl.PROJECTION)
+    ctx.Frustum(-1, 1, -1, 1, 1, 10)
+    ctx.MatrixMode(gl.MODELVIEW)
+    tid = int(ctx.GenTextures(1)[0])
+    ctx.BindTexture(gl.TEXTURE_2D, tid)
+    ctx.TexImage2D(gl.TEXTURE_2D, 0, gl.RGBA, 4, 4, 0, gl.RGBA, gl.FLOAT,
+                   rng.uniform(0, 1, (4, 4, 4)).astype(np.float32))
+    ctx.TexParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST)
+    ctx.Enable(gl.TEXTURE_2D)
+    ctx.TexGeni(gl.S, gl.TEXTURE_GEN_MODE, gl.SPHERE_MAP)
+    ctx.TexGeni(gl.T, gl.TEXTURE_GEN_MODE, gl.SPHERE_MAP)
+    ctx.Enable(gl.TEXTURE_GEN_S)
+    ctx.Enable(gl.TEXTURE_GEN_T)
+    n = 30
+    pos = rng.uniform(-0.8, 0.8, (n, 3)).astype(np.float32)
+    nrm = rng.normal(size=(n, 3)).astype(np.float32)
+    col = rng.uniform(0, 1, (n, 4)).astype(np.float32)
+    ctx.VertexPointer(3, gl.FLOAT, 0, pos)
+    ctx.NormalPointer(gl.FLOAT, 0, nrm)
+    ctx.ColorPointer(4, gl.FLOAT, 0, col)
+    for a in (gl.VERTEX_ARRAY, gl.NORMAL_ARRAY, gl.COLOR_ARRAY):
+        ctx.EnableClientState(a)
+    ctx.DrawArrays(gl.TRIANGLES, 0, n)
+    return ctx.ReadPixels(0, 0, 24, 24, gl.RGBA, gl.FLOAT)
+
+
+def test_lit_textured_scene_engines_bit_identical():
+    a, b = _lit_scene("numpy"), _lit_scene("numba")
+    assert np.count_nonzero(a[..., 3]) > 50          # the scene covers pixels
+    np.testing.assert_array_equal(a.view(np.uint32), b.view(np.uint32))
