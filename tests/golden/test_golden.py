@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from . import compare as cmp
-from .cases import CASES, produce
+from .cases import CASES, produce_all
 
 
 def _record(case):
@@ -21,9 +21,15 @@ def _record(case):
 @pytest.mark.parametrize("case", CASES, ids=[c["name"] for c in CASES])
 def test_golden(case, request):
     name, ext = case["name"], case["ext"]
-    img = produce(case)
+    # {engine: image}: a case drawn with several engines compares each with the one standard
+    images = produce_all(case)
     if request.config.getoption("--update-golden"):
-        paths = cmp.write_standard(name, img, ext, _record(case))
+        first, *others = images.values()
+        for engine, img in list(images.items())[1:]:
+            if not np.array_equal(np.asarray(img), np.asarray(first)):
+                pytest.fail(f"{name}: engine {engine!r} differs from "
+                            f"{next(iter(images))!r}; not accepting a standard")
+        paths = cmp.write_standard(name, first, ext, _record(case))
         print(f"accepted {', '.join(str(p) for p in paths)}" if paths else f"{name}: unchanged")
         return
     standard, recorded = cmp.read_standard(name, ext)
@@ -34,11 +40,15 @@ def test_golden(case, request):
         pytest.fail(f"{name}: the settings in tests/golden/cases.py differ from those recorded "
                     f"with the standard ({cmp.STANDARDS / (name + '.json')}); regenerate it "
                     f"with --update-golden after review")
-    result = cmp.quantize_like_standard(img, ext)
-    out = cmp.compare(result, standard, cmp.Thresholds.from_json(case["thresholds"]))
-    if not out.ok:
-        files = cmp.write_failure(name, result, standard, ext, _record(case))
-        pytest.fail(f"{name}: {out.message}\n  written: " + "\n           ".join(map(str, files)))
+    for engine, img in images.items():
+        label = name if engine is None else f"{name} (engine {engine})"
+        where = name if engine is None else f"{name}_{engine}"
+        result = cmp.quantize_like_standard(img, ext)
+        out = cmp.compare(result, standard, cmp.Thresholds.from_json(case["thresholds"]))
+        if not out.ok:
+            files = cmp.write_failure(where, result, standard, ext, _record(case))
+            pytest.fail(f"{label}: {out.message}\n  written: "
+                        + "\n           ".join(map(str, files)))
 
 
 def test_compare_counts_failing_pixels_like_idiff():
