@@ -11,6 +11,10 @@ Renders: every path x optical model of ``celproj.render`` on a small shipped sce
 (``celproj.generators.single_tetrahedron()``) with emission-absorption on every path. Listings: the slides'
 literal vertex-program listings run over a 64x64 sweep of their inputs, the ATI minimum
 listing, and the GeForce3 texture shader + combiners over a sweep of texture coordinates.
+Context scenes (``ctx_*``): GL command sequences through ``gpuemu.Context`` (points, lines,
+PolygonMode LINE and edge flags, polygon offset, stencil, XOR logic op, lighting, sphere-map
+TexGen), each drawn with the NumPy and the Numba engine against one standard. And box(3)
+moved 1e6 from the origin (``render_far_geforce3_ea``, re-centring).
 """
 from __future__ import annotations
 
@@ -109,9 +113,6 @@ CASES = [_render_case(p, m) for p in PATHS for m in MODELS] + [
                   "precision": "hardware", "output": "out", "engine": "numba",
                   "size": [SIZE, SIZE]}},
 ]
-
-BY_NAME = {c["name"]: c for c in CASES}
-
 
 def _grid(n):
     """(u, v) in [0, 1]^2 at pixel centres, row 0 the TOP row (v = 1 there)."""
@@ -396,9 +397,12 @@ _STENCIL = ORTHO + OPAQUE_BLACK + [
     *_quad(35.0, 6.0, 53.0, 40.0), *_quad(44.0, 18.0, 61.0, 50.0), *_quad(38.0, 30.0, 57.0, 60.0),
     # ... and the counts made visible: one full-height quad per count with EQUAL k
     ["ColorMask", True, True, True, True], ["StencilOp", "KEEP", "KEEP", "KEEP"],
-    ["StencilFunc", "EQUAL", 1, 0xFF], ["Color4f", 0.25, 0.25, 0.8, 1], *_quad(32.0, 0.0, 64.0, 64.0),
-    ["StencilFunc", "EQUAL", 2, 0xFF], ["Color4f", 0.2, 0.8, 0.2, 1], *_quad(32.0, 0.0, 64.0, 64.0),
-    ["StencilFunc", "EQUAL", 3, 0xFF], ["Color4f", 1, 1, 1, 1], *_quad(32.0, 0.0, 64.0, 64.0),
+    ["StencilFunc", "EQUAL", 1, 0xFF], ["Color4f", 0.25, 0.25, 0.8, 1],
+    *_quad(32.0, 0.0, 64.0, 64.0),
+    ["StencilFunc", "EQUAL", 2, 0xFF], ["Color4f", 0.2, 0.8, 0.2, 1],
+    *_quad(32.0, 0.0, 64.0, 64.0),
+    ["StencilFunc", "EQUAL", 3, 0xFF], ["Color4f", 1, 1, 1, 1],
+    *_quad(32.0, 0.0, 64.0, 64.0),
     ["Disable", "STENCIL_TEST"],
 ]
 
