@@ -6,6 +6,8 @@ the current images as the standards (after review); a normal run never writes a 
 """
 from __future__ import annotations
 
+import json
+
 import numpy as np
 import pytest
 
@@ -42,11 +44,12 @@ def test_golden(case, request):
                     f"with --update-golden after review")
     for engine, img in images.items():
         label = name if engine is None else f"{name} (engine {engine})"
-        where = name if engine is None else f"{name}_{engine}"
         result = cmp.quantize_like_standard(img, ext)
         out = cmp.compare(result, standard, cmp.Thresholds.from_json(case["thresholds"]))
         if not out.ok:
-            files = cmp.write_failure(where, result, standard, ext, _record(case))
+            # the first failing engine's files; its settings.json names the engine
+            record = _record(case) if engine is None else {**_record(case), "engine": engine}
+            files = cmp.write_failure(name, result, standard, ext, record)
             pytest.fail(f"{label}: {out.message}\n  written: "
                         + "\n           ".join(map(str, files)))
 
@@ -119,3 +122,29 @@ def test_accepting_an_unchanged_standard_writes_nothing(tmp_path, monkeypatch):
     changed[0, 0] = (0.5, 0.5, 0.5, 1.0)
     assert len(cmp.write_standard("probe", changed, "exr", {"s": 1})) == 2
     assert len(cmp.write_standard("probe", changed, "exr", {"s": 2})) == 2
+
+
+def test_every_engine_of_a_context_case_is_compared(monkeypatch, tmp_path):
+    import sys
+    import types
+
+    from . import cases
+
+    case = cases.BY_NAME["ctx_logic_op_xor"]
+    assert case["settings"]["engines"] == ["numba", "numpy"]
+    standard, _ = cmp.read_standard(case["name"], case["ext"])
+    wrong = standard.copy()
+    wrong[5, 7, 1] = 0.0 if wrong[5, 7, 1] > 0.5 else 1.0     # one pixel, numpy engine only
+    mod = sys.modules[__name__]
+    monkeypatch.setattr(mod, "produce_all", lambda c: {"numba": standard, "numpy": wrong})
+    monkeypatch.setattr(cmp, "FAILURES", tmp_path)
+    request = types.SimpleNamespace(config=types.SimpleNamespace(getoption=lambda o: False))
+    with pytest.raises(pytest.fail.Exception, match=r"ctx_logic_op_xor \(engine numpy\)"):
+        test_golden(case, request)
+    written = json.loads((tmp_path / "ctx_logic_op_xor" / "settings.json").read_text())
+    assert written["engine"] == "numpy"
+    update = types.SimpleNamespace(config=types.SimpleNamespace(getoption=lambda o: True))
+    with pytest.raises(pytest.fail.Exception, match="engine 'numpy' differs"):
+        test_golden(case, update)                    # refuses; the standard is not touched
+    monkeypatch.setattr(mod, "produce_all", lambda c: {"numba": standard, "numpy": standard})
+    test_golden(case, request)
