@@ -29,10 +29,10 @@ from __future__ import annotations
 
 import math
 
-import numba
 import numpy as np
 
 from .. import gl
+from .._kernel_cache import jit
 from ..errors import GLError
 from ..vp import ops as _vops
 
@@ -536,7 +536,7 @@ def power(x, e) -> np.ndarray:
     return _vops.exp(_vops.mul(e, _vops.log(x)[2]))[2]
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy", nogil=True)
+@jit(fastmath=False, error_model="numpy", nogil=True)
 def power_s(x, e):
     """Scalar :func:`power` (Numba)."""
     return _vops.exp_s(_vops.mul_s(e, _vops.log_s(x)[2]))[2]
@@ -621,7 +621,7 @@ def _face_numpy(V, N, col, s: LightingSetup, f: int, sign):
 
 
 # ---------------------------------------------------------------------------- Numba engine
-@numba.njit(cache=False, fastmath=False, error_model="numpy", nogil=True)
+@jit(fastmath=False, error_model="numpy", nogil=True)
 def _unit_s(x, y, z):
     d = (x * x + y * y) + z * z
     ln = np.sqrt(d)
@@ -631,7 +631,7 @@ def _unit_s(x, y, z):
     return x * ZERO, y * ZERO, z * ZERO
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy", nogil=True)
+@jit(fastmath=False, error_model="numpy", nogil=True)
 def _normals_kernel(n, a, normalize, out):
     for i in range(n.shape[0]):
         x, y, z = n[i, 0], n[i, 1], n[i, 2]
@@ -645,7 +645,7 @@ def _normals_kernel(n, a, normalize, out):
         out[i, 2] = tz
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy", nogil=True)
+@jit(fastmath=False, error_model="numpy", nogil=True)
 def _light_kernel(V, N, col, lights, mats, acs, track, local_viewer, separate, nfaces, out):
     n = V.shape[0]
     nl = lights.shape[0]

@@ -16,10 +16,10 @@ Choices the spec leaves open (docs/pipeline.md):
 """
 from __future__ import annotations
 
-import numba
 import numpy as np
 
 from .. import gl
+from .._kernel_cache import jit
 from ..errors import GLError
 
 __all__ = ["TexGenState", "COORDS", "MODES", "generate", "texgen_command", "get_texgen"]
@@ -200,7 +200,7 @@ _OBJ, _EYE, _SPH, _REF, _NRM = (gl.OBJECT_LINEAR, gl.EYE_LINEAR, gl.SPHERE_MAP,
                                 gl.REFLECTION_MAP, gl.NORMAL_MAP)
 
 
-@numba.njit(cache=False, fastmath=False, error_model="numpy", nogil=True)
+@jit(fastmath=False, error_model="numpy", nogil=True)
 def _kernel(obj, eye, nf, mode, enabled, planes, out):
     for i in range(obj.shape[0]):
         ex, ey, ez = eye[i, 0], eye[i, 1], eye[i, 2]
