@@ -205,6 +205,29 @@ class _Attribs:
                         None if self.edge is None else self.edge[idx])
 
 
+def _distinct_elements(ind: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """The distinct elements of int64 (n,) ``ind`` and each index's row among them:
+    ``ind == uniq[inv]``.
+
+    Where the indices span a range of at most ~64 n, a mark array replaces the sort of
+    ``np.unique``: when every index is distinct (celproj's batches) the indices themselves, in
+    their order, with ``inv = arange(n)``; else the sorted distinct values, as ``np.unique``.
+    The vertex stage computes every vertex on its own, so the order of the rows changes no
+    result."""
+    n = ind.size
+    if n and int(ind.min()) >= 0:
+        top = int(ind.max()) + 1
+        if top <= 64 * n + 65536:
+            mark = np.zeros(top, bool)
+            mark[ind] = True
+            if np.count_nonzero(mark) == n:
+                return ind, np.arange(n, dtype=np.int64)
+            row = np.cumsum(mark, dtype=np.int64) - 1
+            return np.flatnonzero(mark), row[ind]
+    uniq, inv = np.unique(ind, return_inverse=True)
+    return uniq, inv.reshape(-1)
+
+
 @dataclass
 class _Query:
     """An occlusion query object: its samples-passed count (ARB_occlusion_query 4.1.6A)."""
@@ -1357,7 +1380,7 @@ class Context(ArbFragmentProgramMixin):
         rows = raw.reshape(-1, a.size)
         if int(idx.max()) >= rows.shape[0] or int(idx.min()) < 0:
             return None                     # the byte-level path reports the error
-        vals = rows[idx]
+        vals = np.take(rows, idx, axis=0)   # = rows[idx]; several times faster for (n, k)
         if np.isnan(vals).any():
             with np.errstate(invalid="ignore"):     # a signalling NaN raises 'invalid'
                 vals = vals.astype(np.float64).astype(np.float32)
@@ -1427,7 +1450,7 @@ class Context(ArbFragmentProgramMixin):
         ind = ind.reshape(-1)[:int(count)].astype(np.int64)
         # Each distinct element runs the vertex stage once (a post-transform cache of
         # unlimited size; the results are the same as running it per reference).
-        uniq, inv = np.unique(ind, return_inverse=True)
+        uniq, inv = _distinct_elements(ind)
         attribs = self._gather(uniq)
         self._draw(mode, attribs, inv.reshape(-1))
 
@@ -2420,19 +2443,31 @@ class Context(ArbFragmentProgramMixin):
         tri_inv_w = inv_w[tris]
         frag_prim = prim[r.tri]
         ff = front[frag_prim]
-        attrs = {}
         pw = raster.perspective_weights(r.bary, r.tri, tri_inv_w, self.engine)
-        for k in cols:
-            vals = vattrs[k][tris]
-            if two_side:
-                back = ~front[prim]
-                vals = np.where(back[:, None, None], vattrs["BFC" + k[3]][tris], vals)
-            attrs[k] = raster.interpolate_weighted(pw, r.tri, vals, self.engine)
-        if need_fog:
-            attrs["FOGC"] = raster.interpolate_weighted(pw, r.tri, vattrs["FOGC"][tris],
-                                                        self.engine)
+        # Every attribute in one kernel pass that reads the vertex rows through ``tris``:
+        # bit for bit the interpolation of per-triangle (T, 3, 4) copies, without the copies.
+        # Two-sided colors are chosen per triangle, so they keep per-triangle copies.
+        order = list(cols) + (["FOGC"] if need_fog else []) + [f"TEX{u}" for u in used_tex]
+        fused = order[len(cols):] if two_side else order
+        done = dict(zip(fused, raster.interpolate_vertices(
+            pw, r.tri, tris, [vattrs[k] for k in fused], self.engine)))
+        if two_side:
+            back = ~front[prim]
+            for k in cols:
+                vals = np.where(back[:, None, None], vattrs["BFC" + k[3]][tris],
+                                vattrs[k][tris])
+                done[k] = raster.interpolate_weighted(pw, r.tri, vals, self.engine)
+        attrs = {k: done[k] for k in order}
         lod = {}
-        tex_at = {u: vattrs[f"TEX{u}"][tris] for u in used_tex}
+        tex_at: dict[int, np.ndarray] = {}
+
+        def tex_tri(unit):
+            """float32 (T, 3, 4): the unit's coordinates at each triangle's vertices (only
+            where a level of detail is computed)."""
+            tv = tex_at.get(unit)
+            if tv is None:
+                tv = tex_at[unit] = vattrs[f"TEX{unit}"][tris]
+            return tv
 
         # Fragments the early depth test removes before shading (a boolean mask, set below);
         # lod_for must then answer for the surviving fragments only.
@@ -2440,7 +2475,7 @@ class Context(ArbFragmentProgramMixin):
         merged = []      # set when PolygonMode LINE / POINT fragments join the batch
 
         def lod_for(unit, texture):
-            tv = tex_at.get(unit)
+            tv = tex_tri(unit) if unit in used_tex else None
             lam = None if tv is None else self._texture_lod(texture, r, tri_inv_w, tv)
             if lam is not None and merged:
                 lam = merged[0](lam, texture)
@@ -2448,11 +2483,9 @@ class Context(ArbFragmentProgramMixin):
 
         bound = self._bound_textures(lod_for)
         for u in used_tex:
-            tv = tex_at[u]
-            attrs[f"TEX{u}"] = raster.interpolate_weighted(pw, r.tri, tv, self.engine)
             tex = bound.get(u)
             if tex is not None and shader is None:
-                lam = self._texture_lod(tex, r, tri_inv_w, tv)
+                lam = self._texture_lod(tex, r, tri_inv_w, tex_tri(u))
                 if lam is not None:
                     lod[u] = lam
         # Depth only where it is tested (a plugged configuration may replace it: it gets it).

@@ -31,6 +31,7 @@ __all__ = [
     "interpolate",
     "perspective_weights",
     "interpolate_weighted",
+    "interpolate_vertices",
     "interpolate_depth",
     "texture_lod",
 ]
@@ -355,6 +356,76 @@ def interpolate_weighted(p: np.ndarray, tri: np.ndarray, values: np.ndarray,
     out += p[:, 1:2] * v[:, 1]
     out += p[:, 2:3] * v[:, 2]
     return out.astype(np.float32)
+
+
+@jit(fastmath=False, nogil=True)
+def _vertices_kernel(p, tri, tris, values, outs):
+    # The arithmetic of _weighted_kernel, for every attribute in one pass over the fragments,
+    # reading the vertex rows through the triangles' vertex indices (no (T, 3, C) copies).
+    for n in range(p.shape[0]):
+        t = tri[n]
+        v0 = tris[t, 0]
+        v1 = tris[t, 1]
+        v2 = tris[t, 2]
+        p0 = p[n, 0]
+        p1 = p[n, 1]
+        p2 = p[n, 2]
+        for k in range(len(values)):
+            vals = values[k]
+            out = outs[k]
+            for c in range(vals.shape[1]):
+                acc = p0 * np.float64(vals[v0, c])
+                acc += p1 * np.float64(vals[v1, c])
+                acc += p2 * np.float64(vals[v2, c])
+                out[n, c] = np.float32(acc)
+
+
+def interpolate_vertices(p: np.ndarray, tri: np.ndarray, tris: np.ndarray, values,
+                         engine: str = "numba") -> list:
+    """:func:`interpolate_weighted` of several per-vertex attributes at once, bit for bit:
+    attribute k of fragment n is sum_i p[n, i] values[k][tris[tri[n], i]] in float64, rounded
+    once to float32.
+
+    Parameters
+    ----------
+    p : float64 (N, 3)
+        From :func:`perspective_weights`.
+    tri : int (N,)
+        Triangle of each fragment.
+    tris : int (T, 3)
+        Vertex rows of each triangle.
+    values : sequence of float32 (V, C)
+        The attributes per vertex (the same C for all).
+    engine : {"numba", "numpy"}
+        Identical results.
+
+    Returns
+    -------
+    list of float32 (N, C), one per attribute
+    """
+    values = [np.ascontiguousarray(v, np.float32) for v in values]
+    if not values:
+        return []
+    if engine == "numba":
+        n = p.shape[0]
+        outs = tuple(np.empty((n, v.shape[1]), np.float32) for v in values)
+        p, tri = np.ascontiguousarray(p), np.ascontiguousarray(tri)
+        tris = np.ascontiguousarray(tris, np.int64)
+        vals = tuple(values)
+        run_lanes(lambda a, b: _vertices_kernel(p[a:b], tri[a:b], tris, vals,
+                                                tuple(o[a:b] for o in outs)), n)
+        return list(outs)
+    if engine != "numpy":
+        raise ValueError(f"unknown engine {engine!r} (use 'numba' or 'numpy')")
+    rows = np.asarray(tris)[tri]                   # (N, 3) vertex rows of each fragment
+    res = []
+    for v in values:
+        f = v[rows].astype(np.float64)             # (N, 3, C); as interpolate_weighted
+        out = p[:, 0:1] * f[:, 0]
+        out += p[:, 1:2] * f[:, 1]
+        out += p[:, 2:3] * f[:, 2]
+        res.append(out.astype(np.float32))
+    return res
 
 
 def interpolate(bary: np.ndarray, tri: np.ndarray, inv_w: np.ndarray,
