@@ -23,7 +23,7 @@ from ..texture import kernels as texkernels
 from . import ir, ops
 from .interpreter import source_components
 
-__all__ = ["CompiledKernel", "compile_program", "generate_source", "cache_info",
+__all__ = ["CompiledKernel", "compile_program", "generate_source", "liveness", "cache_info",
            "clear_cache", "FORMAT_CODES", "expand_s"]
 
 _XYZW = "xyzw"
@@ -84,10 +84,11 @@ class CompiledKernel:
         ``func(n, P, A, maxb, [tex args per unit], OC, OD, K)``.
     """
 
-    def __init__(self, source: str, units: tuple, func):
+    def __init__(self, source: str, units: tuple, func, writes_depth: bool = True):
         self.source = source
         self.units = units
         self.func = func
+        self.writes_depth = bool(writes_depth)
 
     def __call__(self, attribs: np.ndarray, params: np.ndarray, n: int, textures: dict,
                  lods: dict, max_bias: float):
@@ -103,6 +104,7 @@ class CompiledKernel:
         Returns
         -------
         (color, depth, keep) : float32 (N, 4), float32 (N, 4), bool (N,)
+            ``depth`` has no rows when the program does not write result.depth.
         """
         args = [n, params, attribs, np.float32(max_bias)]
         dummy_t = np.zeros((1, 4), np.float32)
@@ -122,11 +124,47 @@ class CompiledKernel:
                     zeros = np.zeros(max(n, 1), np.float32)
                 lam = zeros
             args.append(np.ascontiguousarray(lam, dtype=np.float32))
-        oc = np.zeros((n, 4), np.float32)
-        od = np.zeros((n, 4), np.float32)
+        oc = np.empty((n, 4), np.float32)      # the kernel stores every lane
+        od = np.empty((n if self.writes_depth else 0, 4), np.float32)
         keep = np.ones(n, np.bool_)
         self.func(*args, oc, od, keep)
         return oc, od, keep
+
+
+def liveness(program: ir.Program) -> tuple:
+    """Per instruction, the components (0..3) of its destination that must be computed.
+
+    A backward pass over the straight-line program: the result registers (``result.color``,
+    ``result.depth``) are live at the end, a KIL is always performed (it reads all four
+    components of its source), and a component written to a temporary is needed only where a
+    later instruction reads it before it is written again. An empty set: the instruction is
+    not generated (for TEX/TXP/TXB: no texture is sampled). ARB_fragment_program has no
+    branches and reading a result register is an error, so this is exact.
+
+    Returns
+    -------
+    tuple of frozenset of int, one per instruction (KIL: all four).
+    """
+    live = set()           # (temp index, component) read later
+    out = []
+    for ins in reversed(program.instructions):
+        d = ins.dst
+        if d is None:       # KIL
+            want = frozenset(range(4))
+        else:
+            mask = frozenset(_XYZW.index(ch) for ch in d.mask)
+            want = mask if d.file != "temp" else frozenset(
+                c for c in mask if (d.index, c) in live)
+            if d.file == "temp":
+                live -= {(d.index, c) for c in mask}
+        if want:
+            for k, src in enumerate(ins.srcs):
+                if src.file == "temp":
+                    live |= {(src.index, src.swizzle[c])
+                             for c in source_components(ins, k, want)}
+        out.append(want)
+    out.reverse()
+    return tuple(out)
 
 
 def _base(src: ir.SrcReg, comp: int, used: dict) -> str:
@@ -149,11 +187,14 @@ def generate_source(program: ir.Program, inline_textures: bool = False) -> tuple
     """
     body = []
     used: dict = {}
-    units = sorted({ins.unit for ins in program.instructions if ins.unit is not None})
-    for n_ins, ins in enumerate(program.instructions):
+    wants = liveness(program)
+    units = sorted({ins.unit for ins, w in zip(program.instructions, wants)
+                    if ins.unit is not None and w})
+    for n_ins, (ins, want) in enumerate(zip(program.instructions, wants)):
         op = ins.opcode
         d = ins.dst
-        want = frozenset(range(4)) if d is None else frozenset(_XYZW.index(ch) for ch in d.mask)
+        if not want:
+            continue        # its result reaches neither result.color, result.depth nor a KIL
         body.append(f"# {n_ins}: {op}{'_SAT' if ins.saturate else ''}")
         s = []
         for k, src in enumerate(ins.srcs):
@@ -282,7 +323,9 @@ def generate_source(program: ir.Program, inline_textures: bool = False) -> tuple
     lines += [ind + ln for ln in body]
     for c in range(4):
         lines.append(ind + f"OC[i, {c}] = o0_{_XYZW[c]}")
-        lines.append(ind + f"OD[i, {c}] = o1_{_XYZW[c]}")
+    if program.writes_depth:        # else OD has no rows: nobody reads a depth not written
+        for c in range(4):
+            lines.append(ind + f"OD[i, {c}] = o1_{_XYZW[c]}")
     lines.append(ind + "K[i] = kp")
     lines.append("    return 0")
     return "\n".join(lines) + "\n", tuple(units)
@@ -305,7 +348,7 @@ def _build(program: ir.Program, inline_textures: bool) -> CompiledKernel:
     func = jit_generated(source, "fp_kernel", _NAMESPACE, "arbfp",
                          f"<arbfp kernel {program.source}>", fastmath=False,
                          error_model="numpy", nogil=True)
-    return CompiledKernel(source, units, func)
+    return CompiledKernel(source, units, func, program.writes_depth)
 
 
 def cache_info() -> int:

@@ -29,6 +29,7 @@ from __future__ import annotations
 
 from dataclasses import asdict, dataclass
 import math
+import re
 
 import numpy as np
 
@@ -362,8 +363,9 @@ def _kernel_source(key) -> str:
     L = ["def ordered_kernel(pix, zq, src, cbuf, dbuf, cc, lut, sbuf, sp, counts):",
          "    killed = 0", "    dwrites = 0", "    passed = 0", "    skilled = 0",
          "    swrites = 0"]
-    if blend is not None:
-        L += [f"    c{c} = cc[{c}]" for c in range(4)]
+    blend_src = _blend_body(fmt, blend, chans) if blend is not None and chans else None
+    if blend_src is not None:
+        L += [f"    c{c} = cc[{c}]" for c in range(4) if f"c{c}" in blend_src[1]]
     if stencil is not None:
         sfunc, sfail, zfail, zpass = stencil
         L += ["    ref = sp[0]", "    vm = sp[1]", "    wm = sp[2]", "    smax = sp[3]",
@@ -396,28 +398,42 @@ def _kernel_source(key) -> str:
     elif chans and blend is None:
         L += [f"        cbuf[p, {c}] = src[i, {c}]" for c in chans]
     elif chans:
-        load = (lambda a, c: f"lut[{a}[{'i' if a == 'src' else 'p'}, {c}]]") if fmt == "rgba8" \
-            else (lambda a, c: f"{a}[{'i' if a == 'src' else 'p'}, {c}]")
-        L += [f"        s{c} = {load('src', c)}" for c in range(4)]
-        L += [f"        d{c} = {load('cbuf', c)}" for c in range(4)]
-        eq = blend[0]
-        store = "q8" if fmt == "rgba8" else "c01"
-        for c in chans:
-            if eq == gl.MIN:
-                expr = f"min(s{c}, d{c})"
-            elif eq == gl.MAX:
-                expr = f"max(s{c}, d{c})"
-            else:
-                sf = _factor_src(blend[3] if c == 3 else blend[1], c)
-                df = _factor_src(blend[4] if c == 3 else blend[2], c)
-                ts, td = _term_src(f"s{c}", sf), _term_src(f"d{c}", df)
-                expr = {gl.FUNC_ADD: f"{ts} + {td}", gl.FUNC_SUBTRACT: f"{ts} - {td}",
-                        gl.FUNC_REVERSE_SUBTRACT: f"{td} - {ts}"}[eq]
-            L += [f"        r{c} = {expr}"]
-        L += [f"        cbuf[p, {c}] = {store}(r{c})" for c in chans]
+        L += blend_src[0]
     L += ["    counts[0] += killed", "    counts[1] += dwrites", "    counts[2] += passed",
           "    counts[3] += skilled", "    counts[4] += swrites"]
     return "\n".join(L) + "\n"
+
+
+def _blend_body(fmt: str, blend: tuple, chans: list) -> tuple[list[str], set[str]]:
+    """Loop-body lines of blending the written channels ``chans``, and the names they read.
+
+    Only the source (``s0``..``s3``), destination (``d0``..``d3``) and constant color
+    (``c0``..``c3``) components that an equation or factor of a written channel reads are
+    loaded: with ZERO/ONE factors, a color mask or MIN/MAX the others are left out (the
+    loaded values and the arithmetic are unchanged, so are the bits)."""
+    exprs = []
+    eq = blend[0]
+    for c in chans:
+        if eq == gl.MIN:
+            expr = f"min(s{c}, d{c})"
+        elif eq == gl.MAX:
+            expr = f"max(s{c}, d{c})"
+        else:
+            sf = _factor_src(blend[3] if c == 3 else blend[1], c)
+            df = _factor_src(blend[4] if c == 3 else blend[2], c)
+            ts, td = _term_src(f"s{c}", sf), _term_src(f"d{c}", df)
+            expr = {gl.FUNC_ADD: f"{ts} + {td}", gl.FUNC_SUBTRACT: f"{ts} - {td}",
+                    gl.FUNC_REVERSE_SUBTRACT: f"{td} - {ts}"}[eq]
+        exprs.append((c, expr))
+    names = set(re.findall(r"\b[sdc][0-3]\b", " ".join(e for _, e in exprs)))
+    load = (lambda a, c: f"lut[{a}[{'i' if a == 'src' else 'p'}, {c}]]") if fmt == "rgba8" \
+        else (lambda a, c: f"{a}[{'i' if a == 'src' else 'p'}, {c}]")
+    body = [f"        s{c} = {load('src', c)}" for c in range(4) if f"s{c}" in names]
+    body += [f"        d{c} = {load('cbuf', c)}" for c in range(4) if f"d{c}" in names]
+    body += [f"        r{c} = {e}" for c, e in exprs]
+    store = "q8" if fmt == "rgba8" else "c01"
+    body += [f"        cbuf[p, {c}] = {store}(r{c})" for c in chans]
+    return body, names
 
 
 @jit(fastmath=False)
@@ -543,7 +559,7 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
         zq = fb.encode_depth(np.asarray(frags.z, np.float32)[idx])
         dbuf = fb.depth.reshape(-1)
     else:
-        zq = np.zeros(idx.shape[0], np.uint32)
+        zq = np.zeros(0, np.uint32)         # no depth test: the kernels never read zq
         dbuf = np.zeros(1, np.uint32)
     cbuf = fb.color.reshape(-1, 4)
     cc = np.asarray([min(max(float(v), 0.0), 1.0) for v in state.blend.color], np.float32)

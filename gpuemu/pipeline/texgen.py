@@ -160,11 +160,15 @@ def generate(st: TexGenState, tc: np.ndarray, obj: np.ndarray, eye: np.ndarray,
         for c in range(4):
             src = st.eye_plane if st.mode[c] == gl.EYE_LINEAR else st.object_plane
             planes[c] = np.asarray(src[c], np.float64).astype(np.float32)
-        nn = np.zeros((n, 3), np.float32) if nf is None else \
-            np.ascontiguousarray(nf, np.float32)
+        used = {st.mode[c] for c in range(4) if st.enabled[c]}
+        reflect = bool(used & {gl.SPHERE_MAP, gl.REFLECTION_MAP})
+        if nf is not None:
+            nn = np.ascontiguousarray(nf, np.float32)
+        else:       # no normals: rows only where a mode reads them (as the NumPy path would)
+            nn = np.zeros((n if reflect or gl.NORMAL_MAP in used else 0, 3), np.float32)
         _kernel(np.ascontiguousarray(obj, np.float32), np.ascontiguousarray(eye, np.float32),
                 nn, np.asarray(st.mode, np.int64), np.asarray(st.enabled, np.bool_), planes,
-                out)
+                reflect, out)
         return out
     if engine != "numpy":
         raise ValueError(f"engine must be 'numba' or 'numpy', not {engine!r}")
@@ -201,20 +205,25 @@ _OBJ, _EYE, _SPH, _REF, _NRM = (gl.OBJECT_LINEAR, gl.EYE_LINEAR, gl.SPHERE_MAP,
 
 
 @jit(fastmath=False, error_model="numpy", nogil=True)
-def _kernel(obj, eye, nf, mode, enabled, planes, out):
+def _kernel(obj, eye, nf, mode, enabled, planes, reflect, out):
+    # ``reflect``: some enabled coordinate is SPHERE_MAP or REFLECTION_MAP. Otherwise the
+    # reflection vector (a square root and a division per vertex) is left out, and ``nf``
+    # is read only by NORMAL_MAP (it may have no rows when nothing reads it).
     for i in range(obj.shape[0]):
-        ex, ey, ez = eye[i, 0], eye[i, 1], eye[i, 2]
-        d = (ex * ex + ey * ey) + ez * ez
-        ln = np.sqrt(d)
-        inv = ONE / ln if ln > ZERO else ZERO
-        ux, uy, uz = ex * inv, ey * inv, ez * inv
-        nx, ny, nz = nf[i, 0], nf[i, 1], nf[i, 2]
-        nd = (nx * ux + ny * uy) + nz * uz
-        rx = ux - TWO * nx * nd
-        ry = uy - TWO * ny * nd
-        rz = uz - TWO * nz * nd
-        z1 = rz + ONE
-        m = TWO * np.sqrt((rx * rx + ry * ry) + z1 * z1)
+        rx, ry, rz, m = ZERO, ZERO, ZERO, ZERO
+        if reflect:
+            ex, ey, ez = eye[i, 0], eye[i, 1], eye[i, 2]
+            d = (ex * ex + ey * ey) + ez * ez
+            ln = np.sqrt(d)
+            inv = ONE / ln if ln > ZERO else ZERO
+            ux, uy, uz = ex * inv, ey * inv, ez * inv
+            nx, ny, nz = nf[i, 0], nf[i, 1], nf[i, 2]
+            nd = (nx * ux + ny * uy) + nz * uz
+            rx = ux - TWO * nx * nd
+            ry = uy - TWO * ny * nd
+            rz = uz - TWO * nz * nd
+            z1 = rz + ONE
+            m = TWO * np.sqrt((rx * rx + ry * ry) + z1 * z1)
         for c in range(4):
             if not enabled[c]:
                 continue

@@ -46,6 +46,18 @@ class RegisterCombiners:
     def num_general_combiners(self) -> int:
         return len(self.program.stages)
 
+    @property
+    def registers_read(self) -> frozenset:
+        """Input registers (:data:`REGISTER_INPUTS` names) whose values can reach the
+        output: what a caller must supply (and so interpolate); the others are never loaded
+        (:mod:`gpuemu.rc.plan`). ``tex0`` is included when the initial ``spare0.a`` (texture
+        0's alpha) is read."""
+        loads = self._plan.loads
+        regs = {r for r, _ in loads if r in REGISTER_INPUTS}
+        if ("spare0", 3) in loads:
+            regs.add("tex0")
+        return frozenset(regs)
+
     # -- constants -----------------------------------------------------------------------
     def constants(self, overrides: dict | None = None, stage_constants: str = "clamp") -> tuple:
         """CONSTANT_COLOR0/1 as each stage reads them.

@@ -107,7 +107,8 @@ def kernel_source(plans) -> tuple[str, list]:
         if op == "PASS_THROUGH":
             for k, c in enumerate((s, t, r, q)):
                 emit(f"sh{u}_{k} = clamp01({c})")
-                emit(f"shader_out{u}[i, {k}] = sh{u}_{k}")
+                if p.shader:
+                    emit(f"shader_out{u}[i, {k}] = sh{u}_{k}")
             have_sh.add(u)
             if p.rgba:
                 for k in range(4):
@@ -138,7 +139,8 @@ def kernel_source(plans) -> tuple[str, list]:
         elif op == "DOT_PRODUCT":
             if p.dot:
                 dot(u)
-                emit(f"shader_out{u}[i, 0] = d{u}")
+                if p.shader:
+                    emit(f"shader_out{u}[i, 0] = d{u}")
             continue
         elif op in ("DOT_PRODUCT_TEXTURE_2D", "DOT_PRODUCT_TEXTURE_RECTANGLE"):
             cs = [dot(u - 1), dot(u), "F0"]
@@ -167,7 +169,8 @@ def kernel_source(plans) -> tuple[str, list]:
         sh, rg = _convert(u, p.base)
         for k in range(4):
             emit(f"sh{u}_{k} = {sh[k]}")
-            emit(f"shader_out{u}[i, {k}] = sh{u}_{k}")
+            if p.shader:    # a result only later stages read stays in locals
+                emit(f"shader_out{u}[i, {k}] = sh{u}_{k}")
         have_sh.add(u)
         if op in ("OFFSET_TEXTURE_2D_SCALE", "OFFSET_TEXTURE_RECTANGLE_SCALE"):
             emit(f"sc{u} = offset_scale_factor(params[{u}, 5], params[{u}, 4], sh{p.previous}_2)")

@@ -51,6 +51,10 @@ class StagePlan:
     cull_modes : tuple of str
     dot : bool
         Whether this stage's dot product is computed (some live stage uses it).
+    shader : bool
+        Whether the shader result is stored for the caller (``TextureShaderResult.shader``):
+        always when the caller names no ``outputs`` (inspection), else only for the units it
+        consumes; a result that only feeds later stages stays inside the kernel.
     """
 
     unit: int
@@ -62,6 +66,7 @@ class StagePlan:
     previous: int
     cull_modes: tuple
     dot: bool = False
+    shader: bool = True
 
 
 def _dot_mode(prev_result, mapping: str) -> str:
@@ -137,7 +142,8 @@ def build_plan(program: ir.Program, infos, outputs=None) -> tuple:
             dot_mode = _dot_mode(infos[st.previous_input].result, st.mapping)
         plans.append(StagePlan(unit, op, infos[unit].fetch_base, unit in fetch,
                                unit in want and rgba_kind[unit], dot_mode,
-                               st.previous_input, st.cull_modes, unit in need_dot))
+                               st.previous_input, st.cull_modes, unit in need_dot,
+                               outputs is None or unit in want))
     return tuple(plans)
 
 

@@ -27,7 +27,9 @@ class TextureShaderResult:
     shader : dict int -> float32 (N, 4)
         Shader results that were computed: RGBA as in Table 3.E, HILO as (HI, LO, 0, 0),
         texture offset groups as (DS, DT, MAG, I), a dot product as (dot, 0, 0, 0). Units
-        with an invalid result (NONE, CULL_FRAGMENT, DEPTH_REPLACE, inconsistent) are absent.
+        with an invalid result (NONE, CULL_FRAGMENT, DEPTH_REPLACE, inconsistent) are absent,
+        and so, when the run names ``outputs``, are the units not in it (their results
+        only feed later stages and are not stored).
     keep : bool (N,)
         False where CULL_FRAGMENT or the depth-replace range test discarded the fragment.
     depth : float32 (N,) or None
@@ -118,7 +120,8 @@ class TextureShader:
         lods : dict int -> float32 (N,), optional
             lambda per unit for the conventional (non-dependent) fetches.
         outputs : iterable of int, optional
-            Units whose RGBA results the caller consumes; fetches nothing reads are skipped.
+            Units whose RGBA results the caller consumes; fetches nothing reads are skipped,
+            and ``.shader`` holds only these units (intermediate results are not stored).
         record : bool
             Record intermediate values per stage (uses the interpreter).
 
@@ -159,7 +162,8 @@ class TextureShader:
             res = execute(plans, params, list(tc), textures, list(lod), depth, self.depth_range, record)
             rgba = {u: res["rgba"].get(u, np.zeros((n, 4), np.float32)) for u in want}
             new_depth = res["depth"] if res["depth"] is not None else in_depth
-            return TextureShaderResult(rgba, res["shader"], res["keep"], new_depth, consistent,
+            shader = {u: v for u, v in res["shader"].items() if plans[u].shader}
+            return TextureShaderResult(rgba, shader, res["keep"], new_depth, consistent,
                                        res["trace"], texenv)
         if engine != "numba":
             raise ValueError(f"engine must be 'numpy' or 'numba', got {engine!r}")
@@ -215,8 +219,8 @@ class TextureShader:
         rgba = {u: rgs[u] for u in want}
         shader = {p.unit: (shs[p.unit] if shs[p.unit].shape[0] == n else
                            np.zeros((n, 4), np.float32)) for p in plans
-                  if p.fetch or p.operation == "PASS_THROUGH"
-                  or (p.operation == "DOT_PRODUCT" and p.dot)}
+                  if p.shader and (p.fetch or p.operation == "PASS_THROUGH"
+                                   or (p.operation == "DOT_PRODUCT" and p.dot))}
         return TextureShaderResult(rgba, shader, keep, depth_out if has_dr else in_depth,
                                    consistent, None, texenv)
 
