@@ -2332,8 +2332,7 @@ class Context(ArbFragmentProgramMixin):
         t1 = time.perf_counter()
         sec["vertex"] = t1 - t0
         clip = out["HPOS"]
-        one = np.zeros((n_run, 4), np.float32)
-        one[:, 3] = 1.0
+        one = None
         vattrs = {}
         if vp_mode and need_fog and self.fog.enabled and \
                 "FOGC" not in self.programs[self.bound_program][1].written_outputs:
@@ -2344,9 +2343,15 @@ class Context(ArbFragmentProgramMixin):
             out = dict(out)
             out["FOGC"] = np.tile(np.float32([c, 0, 0, 1]), (n_run, 1))
         for k in names:
-            v = out.get(k, one)   # unwritten outputs read (0, 0, 0, 1) (FAITHFULNESS 5)
+            v = out.get(k)
+            if v is None:
+                if one is None:
+                    one = np.zeros((n_run, 4), np.float32)
+                    one[:, 3] = 1.0
+                v = one           # unwritten outputs read (0, 0, 0, 1) (FAITHFULNESS 5)
             if k in ("COL0", "COL1", "BFC0", "BFC1"):
-                v = np.clip(v, 0.0, 1.0).astype(np.float32)   # clamp before interpolation
+                # clamp before interpolation (float32 in, float32 out: no second copy)
+                v = np.clip(v, 0.0, 1.0).astype(np.float32, copy=False)
             vattrs[k] = v
         return dict(vp_mode=vp_mode, two_side=two_side, used_tex=used_tex, shader=shader,
                     cols=cols, names=names, vattrs=vattrs, clip=clip, need_fog=need_fog,

@@ -22,6 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import gl
+from .._kernel_cache import jit
 
 __all__ = [
     "TRIANGLE_MODES",
@@ -137,8 +138,28 @@ def _plane_distances(clip: np.ndarray, guard: float = 1.0) -> np.ndarray:
     a plane where d >= 0."""
     w = clip[:, 3]
     gw = w * np.float32(guard) if guard != 1.0 else w
-    return np.stack([(gw if a < 2 else w) + s * clip[:, a] for a, s in _PLANES],
-                    axis=1).astype(np.float32)
+    d = np.empty((clip.shape[0], 6), np.float32)
+    for j, (a, s) in enumerate(_PLANES):
+        # float32 (a float32 array plus a Python float times one), written into its column
+        d[:, j] = (gw if a < 2 else w) + s * clip[:, a]
+    return d
+
+
+@jit(fastmath=False, nogil=True)
+def _all_inside(clip, guard):
+    """Whether every vertex lies inside every plane: ``(_plane_distances(clip, guard) >=
+    0).all()`` without the (V, 6) array, stopping at the first vertex outside. The same
+    float32 operations (g w rounded to float32, then +- x); a NaN compares False as there."""
+    g = np.float32(guard)
+    for v in range(clip.shape[0]):
+        w = clip[v, 3]
+        gw = w * g if guard != 1.0 else w
+        for a in range(3):
+            b = gw if a < 2 else w
+            x = clip[v, a]
+            if not (np.float32(b + x) >= 0) or not (np.float32(b - x) >= 0):
+                return False
+    return True
 
 
 def _clip_polygon(poly: list[np.ndarray], guard: float = 1.0) -> list[np.ndarray]:
@@ -208,12 +229,12 @@ def clip_triangles(clip: np.ndarray, attrs: dict[str, np.ndarray], tris: np.ndar
         return clip, attrs, tris, prim, 0
     if not guard_band >= 1.0:
         raise ValueError(f"guard_band must be >= 1, not {guard_band}")
-    d = _plane_distances(clip, guard_band)
-    inside = d >= 0                                       # (V, 6)
-    if inside.all():
+    if _all_inside(np.ascontiguousarray(clip), float(guard_band)):
         # Every vertex inside every plane (the usual case): every triangle is wholly inside,
         # and the (T, 3, 6) tests below would all say so.
         return clip, attrs, tris, prim, 0
+    d = _plane_distances(clip, guard_band)
+    inside = d >= 0                                       # (V, 6)
     tin = inside[tris]                                    # (T, 3, 6)
     all_in = tin.all(axis=(1, 2))
     some_plane_all_out = (~tin).all(axis=1).any(axis=1)

@@ -109,10 +109,12 @@ def _setup(X: np.ndarray, Y: np.ndarray, one: int):
 
 def _bbox(X, Y, bounds, half, one, bits):
     bx0, by0, bx1, by1 = bounds
-    minx = X.min(axis=1)
-    maxx = X.max(axis=1)
-    miny = Y.min(axis=1)
-    maxy = Y.max(axis=1)
+    # element-wise over the three columns: the same integers as X.min(axis=1), several times
+    # faster for (T, 3) than a reduction along the short axis
+    minx = np.minimum(np.minimum(X[:, 0], X[:, 1]), X[:, 2])
+    maxx = np.maximum(np.maximum(X[:, 0], X[:, 1]), X[:, 2])
+    miny = np.minimum(np.minimum(Y[:, 0], Y[:, 1]), Y[:, 2])
+    maxy = np.maximum(np.maximum(Y[:, 0], Y[:, 1]), Y[:, 2])
     # pixel i is a candidate iff its centre i*one + half lies in [min, max]
     i0 = np.maximum(-((-(minx - half)) >> bits), bx0)
     i1 = np.minimum((maxx - half) >> bits, bx1 - 1)

@@ -182,3 +182,27 @@ def test_all_inside_shortcut_and_an_unused_outside_vertex(engine):
     c3, a3, t3, p3, n3 = geometry.clip_triangles(far, attrs_far, tris, prim, engine=engine)
     assert n3 == 0 and t3.tolist() == tris.tolist() and p3.tolist() == [0, 1]
     assert np.array_equal(c3, far)
+
+
+@pytest.mark.parametrize("guard", [1.0, 16.0])
+def test_all_inside_check_is_the_plane_distance_test(guard):
+    # The compiled early-out says exactly what (d >= 0).all() over the float32 distances
+    # says, on the boundary (x = +-w, x = +-g w), with NaN, infinities, negative w.
+    from gpuemu.pipeline.geometry import _all_inside
+    rng = np.random.default_rng(9)
+    specials = np.float32([0.0, -0.0, 1.0, -1.0, 16.0, -16.0, np.inf, -np.inf, np.nan,
+                           1e-45, -1e-45, 3e38])
+    n_true = 0
+    for _ in range(300):
+        c = rng.uniform(-1, 1, (5, 4)).astype(np.float32)
+        c[:, 3] = rng.uniform(0.5, 2, 5).astype(np.float32)
+        if rng.random() < 0.5:
+            c[rng.integers(0, 5), rng.integers(0, 4)] = rng.choice(specials)
+        if rng.random() < 0.3:
+            v, a = rng.integers(0, 5), rng.integers(0, 3)
+            c[v, a] = c[v, 3] * np.float32(guard if a < 2 else 1) * rng.choice([-1, 1])
+        with np.errstate(over="ignore", invalid="ignore"):     # 3e38 * 16, inf - inf
+            want = bool((geometry._plane_distances(c, guard) >= 0).all())
+        n_true += want
+        assert _all_inside(c, guard) == want
+    assert 30 < n_true < 270
