@@ -531,11 +531,18 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
         live &= ins
 
     idx = np.flatnonzero(live)
-    src = fb.encode_color(rgba[idx])
-
+    key = state_key(fb, state)
     at = state.alpha_test
     # NV_float_buffer: nor does the alpha test.
-    if at.enabled and fb.format != "float_nv":
+    alpha_on = at.enabled and fb.format != "float_nv"
+    if any(key[4]) or alpha_on:
+        src = fb.encode_color(rgba[idx])
+    else:
+        # no channel written and no alpha test (a depth or stencil only pass): neither
+        # executor reads the colour, so it is not encoded
+        src = fb.encode_color(rgba[:0])
+
+    if alpha_on:
         if fb.format == "rgba8":
             # Section 4.1.4: ref and the fragment alpha both as 8-bit fixed point.
             ref = quantize_unorm8(np.float32(at.ref))
@@ -546,7 +553,6 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
         cnt.killed_alpha = int(idx.shape[0] - np.count_nonzero(ok))
         idx, src = idx[ok], src[ok]
 
-    key = state_key(fb, state)
     _, depth_func, _, blend, mask, stencil, logic = key
     pix = y[idx] * fb.width + x[idx]
     if depth_func is not None and depth_offset is not None:

@@ -211,15 +211,35 @@ def run_compiled(prog: ir.Program, registers: dict, consts: np.ndarray,
     float32 (N, 4)
     """
     from .program import REGISTER_INPUTS
-    present = tuple(k for k in REGISTER_INPUTS if k in registers)
+    # Only the supplied registers the configuration reads are passed (the kernel loads no
+    # other): unread ones are neither copied nor part of the kernel's signature, so the
+    # same configuration compiles once whatever else the caller supplies.
+    read = _registers_read(prog)
+    present = tuple(k for k in REGISTER_INPUTS if k in registers and k in read)
     arrays = [np.ascontiguousarray(registers[k], np.float32) for k in present]
     fn = compile_kernel(prog, hardware, present)
-    n = arrays[0].shape[0]
+    n = np.asarray(next(iter(registers.values()))).shape[0]
     out = np.empty((n, 4), np.float32)
     consts = np.ascontiguousarray(consts)
     # fragments are independent: threads on contiguous chunks give the same bits
     run_lanes(lambda a, b: fn(*[x[a:b] for x in arrays], consts, out[a:b]), n)
     return out
+
+
+def _registers_read(prog: ir.Program) -> frozenset:
+    """Input register names whose values the kernel of ``prog`` loads."""
+    key = ("read", prog)
+    hit = _READ.get(key)
+    if hit is None:
+        loads = make_plan(prog).loads
+        hit = {r for r, _ in loads}
+        if ("spare0", 3) in loads:
+            hit.add("tex0")       # spare0.a starts as texture 0's alpha
+        hit = _READ[key] = frozenset(hit)
+    return hit
+
+
+_READ: dict = {}
 
 
 def cache_info() -> int:

@@ -52,11 +52,8 @@ class RegisterCombiners:
         output: what a caller must supply (and so interpolate); the others are never loaded
         (:mod:`gpuemu.rc.plan`). ``tex0`` is included when the initial ``spare0.a`` (texture
         0's alpha) is read."""
-        loads = self._plan.loads
-        regs = {r for r, _ in loads if r in REGISTER_INPUTS}
-        if ("spare0", 3) in loads:
-            regs.add("tex0")
-        return frozenset(regs)
+        from .compiler import _registers_read
+        return frozenset(r for r in _registers_read(self.program) if r in REGISTER_INPUTS)
 
     # -- constants -----------------------------------------------------------------------
     def constants(self, overrides: dict | None = None, stage_constants: str = "clamp") -> tuple:

@@ -430,3 +430,52 @@ def test_arbfp_no_depth_store_without_result_depth():
                           "MOV result.depth.z, fragment.color.x;\nEND\n").program
     src, _ = fp_compiler.generate_source(prog)
     assert "OD[i, 2]" in src
+
+
+def test_rc_kernel_takes_only_the_registers_it_reads(monkeypatch):
+    from gpuemu.rc import compiler as rc_compiler
+    seen = []
+    orig = rc_compiler.compile_kernel
+
+    def spy(prog, hardware, present=()):
+        seen.append(present)
+        return orig(prog, hardware, present)
+    monkeypatch.setattr(rc_compiler, "compile_kernel", spy)
+    comb = rc.assemble(programs.read("weiler2002/cellproj_geforce3.rc"))
+    rng = np.random.default_rng(2)
+    regs = {k: rng.random((6, 4), dtype=np.float32) for k in ("col0", "col1", "tex3", "fog")}
+    out = comb.run(regs, precision="float", engine="numba")
+    assert seen == [("tex3",)]              # col0, col1 and fog are supplied but never read
+    np.testing.assert_array_equal(out, regs["tex3"])     # out = tex3, unsigned identity
+    np.testing.assert_array_equal(out, comb.run(regs, precision="float", engine="numpy"))
+
+
+def test_fragment_ops_depth_only_pass_encodes_no_colour(monkeypatch):
+    from gpuemu.pipeline.fragments import Fragments
+    rows = []
+    orig = Framebuffer.encode_color
+
+    def spy(self, rgba):
+        rows.append(np.asarray(rgba).shape[0])
+        return orig(self, rgba)
+    monkeypatch.setattr(Framebuffer, "encode_color", spy)
+    for backend in ("numpy", "numba"):
+        fb = Framebuffer(2, 2, "rgba8", depth=True)
+        fb.color[:] = 7
+        state = FragmentOpsState()
+        state.depth.enabled = True
+        state.color_mask = (False, False, False, False)       # a depth pre-pass
+        n = 4
+        fr = Fragments(np.int32([0, 1, 0, 1]), np.int32([0, 0, 1, 1]),
+                       np.float32([0.25, 0.5, 0.75, 1.0]), np.arange(n, dtype=np.int32),
+                       np.ones(n, bool))
+        cnt = fragment_ops.apply_fragment_ops(fb, fr, np.ones((n, 4), np.float32), state,
+                                              backend=backend)
+        assert rows[-1] == 0 and cnt.passed == 3            # z = 1.0 fails LESS against 1.0
+        assert np.all(fb.color == 7)
+        want = np.floor(np.float64([0.25, 0.5, 0.75]) * (2 ** 24 - 1) + 0.5)
+        np.testing.assert_array_equal(fb.depth.reshape(-1)[:3], want)
+        state.alpha_test.enabled = True                     # the alpha test reads the colour
+        fragment_ops.apply_fragment_ops(fb, fr, np.ones((n, 4), np.float32), state,
+                                        backend=backend)
+        assert rows[-1] == n
