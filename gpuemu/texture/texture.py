@@ -483,6 +483,17 @@ class Texture:
         """Whether TEXTURE_MIN_FILTER is one that requires a mipmap."""
         return self.min_filter in _MIPMAP_FILTERS
 
+    @property
+    def lod_matters(self) -> bool:
+        """Whether lambda can change a lookup of this texture.
+
+        False when the minification filter needs no mipmap and equals the magnification
+        filter: on both sides of the switch-over point c (3.8.9) the lookup then reads the
+        levelbase image with the same filter (3.8.8), whatever lambda is, so a caller may
+        leave the level-of-detail computation out (pass no lambda) without changing a bit.
+        """
+        return self.mipmapped or self.min_filter != self.mag_filter
+
     def _p(self, img: Image) -> int:
         """p = max{n, m, l} + levelbase for the levelbase image."""
         sizes = (img.width, img.height, img.depth)[:self.dims]

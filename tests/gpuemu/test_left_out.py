@@ -479,3 +479,24 @@ def test_fragment_ops_depth_only_pass_encodes_no_colour(monkeypatch):
         fragment_ops.apply_fragment_ops(fb, fr, np.ones((n, 4), np.float32), state,
                                         backend=backend)
         assert rows[-1] == n
+
+
+@pytest.mark.parametrize("filters, matters", [
+    ((gl.LINEAR, gl.LINEAR), False), ((gl.NEAREST, gl.NEAREST), False),
+    ((gl.NEAREST, gl.LINEAR), True), ((gl.LINEAR_MIPMAP_LINEAR, gl.LINEAR), True)])
+def test_texture_lod_matters_only_where_lambda_selects_something(filters, matters):
+    """lambda picks magnification or minification (3.8.9) and a level (3.8.8): with one
+    non-mipmap filter for both nothing depends on it, which a caller may rely on to leave
+    the level-of-detail computation out."""
+    from gpuemu.texture import sampling
+    from tests.gpuemu.arbfp._textures import mipmapped_2d
+    tex = mipmapped_2d()                    # a complete mipmap pyramid
+    tex.tex_parameter(gl.TEXTURE_MIN_FILTER, filters[0])
+    tex.tex_parameter(gl.TEXTURE_MAG_FILTER, filters[1])
+    assert tex.lod_matters is matters
+    rng = np.random.default_rng(9)
+    coords = rng.random((64, 2), dtype=np.float32)
+    lods = [np.full(64, v, np.float32) for v in (np.nan, -2.0, 0.25, 1.5, 6.0)]
+    res = [sampling.sample(tex.packed(), coords, lam) for lam in lods]
+    same = all(np.array_equal(res[0], r) for r in res[1:])
+    assert same is (not matters)
