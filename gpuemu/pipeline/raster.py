@@ -364,21 +364,31 @@ def interpolate_weighted(p: np.ndarray, tri: np.ndarray, values: np.ndarray,
 def _vertices_kernel(p, tri, tris, values, outs):
     # The arithmetic of _weighted_kernel, for every attribute in one pass over the fragments,
     # reading the vertex rows through the triangles' vertex indices (no (T, 3, C) copies).
+    # A triangle's fragments are consecutive, so its vertex values are converted to float64
+    # once, when the triangle changes (the conversion is exact: the same products and sums).
+    K = len(values)
+    C = values[0].shape[1]
+    buf = np.empty((K, 3, C), np.float64)
+    last = -1
     for n in range(p.shape[0]):
         t = tri[n]
-        v0 = tris[t, 0]
-        v1 = tris[t, 1]
-        v2 = tris[t, 2]
+        if t != last:
+            last = t
+            for i in range(3):
+                v = tris[t, i]
+                for k in range(K):
+                    vals = values[k]
+                    for c in range(C):
+                        buf[k, i, c] = np.float64(vals[v, c])
         p0 = p[n, 0]
         p1 = p[n, 1]
         p2 = p[n, 2]
-        for k in range(len(values)):
-            vals = values[k]
+        for k in range(K):
             out = outs[k]
-            for c in range(vals.shape[1]):
-                acc = p0 * np.float64(vals[v0, c])
-                acc += p1 * np.float64(vals[v1, c])
-                acc += p2 * np.float64(vals[v2, c])
+            for c in range(C):
+                acc = p0 * buf[k, 0, c]
+                acc += p1 * buf[k, 1, c]
+                acc += p2 * buf[k, 2, c]
                 out[n, c] = np.float32(acc)
 
 
@@ -397,7 +407,7 @@ def interpolate_vertices(p: np.ndarray, tri: np.ndarray, tris: np.ndarray, value
     tris : int (T, 3)
         Vertex rows of each triangle.
     values : sequence of float32 (V, C)
-        The attributes per vertex (the same C for all).
+        The attributes per vertex (the same C for all; ValueError otherwise).
     engine : {"numba", "numpy"}
         Identical results.
 
@@ -408,6 +418,8 @@ def interpolate_vertices(p: np.ndarray, tri: np.ndarray, tris: np.ndarray, value
     values = [np.ascontiguousarray(v, np.float32) for v in values]
     if not values:
         return []
+    if len({v.shape[1] for v in values}) != 1:
+        raise ValueError("interpolate_vertices: every attribute needs the same component count")
     if engine == "numba":
         n = p.shape[0]
         outs = tuple(np.empty((n, v.shape[1]), np.float32) for v in values)

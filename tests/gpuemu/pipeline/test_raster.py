@@ -306,6 +306,11 @@ def test_interpolate_vertices_is_the_per_triangle_interpolation_bit_for_bit(engi
         old = raster.interpolate_weighted(p, r.tri, v[tris], engine)
         assert g.tobytes() == old.tobytes()
     assert raster.interpolate_vertices(p, r.tri, tris, [], engine) == []
+    # fragments in any order (triangles revisited), not only triangle after triangle
+    perm = rng.permutation(len(r))
+    again = raster.interpolate_vertices(p[perm], r.tri[perm], tris, values, engine)
+    for g, a in zip(got, again):
+        assert g[perm].tobytes() == a.tobytes()
 
 
 def test_interpolate_vertices_rejects_an_unknown_engine():
@@ -313,3 +318,10 @@ def test_interpolate_vertices_rejects_an_unknown_engine():
         raster.interpolate_vertices(np.zeros((1, 3)), np.zeros(1, np.int64),
                                     np.zeros((1, 3), np.int64), [np.zeros((1, 4), np.float32)],
                                     "cuda")
+
+
+def test_interpolate_vertices_needs_one_component_count():
+    with pytest.raises(ValueError, match="same component count"):
+        raster.interpolate_vertices(np.zeros((1, 3)), np.zeros(1, np.int64),
+                                    np.zeros((1, 3), np.int64),
+                                    [np.zeros((1, 4), np.float32), np.zeros((1, 2), np.float32)])
