@@ -2449,7 +2449,7 @@ class Context(ArbFragmentProgramMixin):
         frag_prim = prim[r.tri]
         ff = front[frag_prim]
         pw = raster.perspective_weights(r.bary, r.tri, tri_inv_w, self.engine)
-        # Every attribute in one kernel pass that reads the vertex rows through ``tris``:
+        # The attributes read from the vertex rows through ``tris`` (raster.interpolate_vertices):
         # bit for bit the interpolation of per-triangle (T, 3, 4) copies, without the copies.
         # Two-sided colors are chosen per triangle, so they keep per-triangle copies.
         order = list(cols) + (["FOGC"] if need_fog else []) + [f"TEX{u}" for u in used_tex]

@@ -361,40 +361,53 @@ def interpolate_weighted(p: np.ndarray, tri: np.ndarray, values: np.ndarray,
 
 
 @jit(fastmath=False, nogil=True)
-def _vertices_kernel(p, tri, tris, values, outs):
-    # The arithmetic of _weighted_kernel, for every attribute in one pass over the fragments,
-    # reading the vertex rows through the triangles' vertex indices (no (T, 3, C) copies).
-    # A triangle's fragments are consecutive, so its vertex values are converted to float64
-    # once, when the triangle changes (the conversion is exact: the same products and sums).
-    K = len(values)
-    C = values[0].shape[1]
-    buf = np.empty((K, 3, C), np.float64)
+def _vertices4_kernel(p, tri, tris, vals, out):
+    # _weighted_kernel's arithmetic for one 4-component attribute, reading the vertex rows
+    # through the triangles' vertex indices (no (T, 3, 4) copy). A triangle's fragments are
+    # consecutive, so its twelve values are converted to float64 once, when the triangle
+    # changes, and held in registers (exact conversions: the same products and sums).
     last = -1
+    a0 = a1 = a2 = a3 = b0 = b1 = b2 = b3 = c0 = c1 = c2 = c3 = 0.0
     for n in range(p.shape[0]):
         t = tri[n]
         if t != last:
             last = t
-            for i in range(3):
-                v = tris[t, i]
-                for k in range(K):
-                    vals = values[k]
-                    for c in range(C):
-                        buf[k, i, c] = np.float64(vals[v, c])
+            v0 = tris[t, 0]
+            v1 = tris[t, 1]
+            v2 = tris[t, 2]
+            a0, a1 = np.float64(vals[v0, 0]), np.float64(vals[v0, 1])
+            a2, a3 = np.float64(vals[v0, 2]), np.float64(vals[v0, 3])
+            b0, b1 = np.float64(vals[v1, 0]), np.float64(vals[v1, 1])
+            b2, b3 = np.float64(vals[v1, 2]), np.float64(vals[v1, 3])
+            c0, c1 = np.float64(vals[v2, 0]), np.float64(vals[v2, 1])
+            c2, c3 = np.float64(vals[v2, 2]), np.float64(vals[v2, 3])
         p0 = p[n, 0]
         p1 = p[n, 1]
         p2 = p[n, 2]
-        for k in range(K):
-            out = outs[k]
-            for c in range(C):
-                acc = p0 * buf[k, 0, c]
-                acc += p1 * buf[k, 1, c]
-                acc += p2 * buf[k, 2, c]
-                out[n, c] = np.float32(acc)
+        out[n, 0] = np.float32((p0 * a0 + p1 * b0) + p2 * c0)
+        out[n, 1] = np.float32((p0 * a1 + p1 * b1) + p2 * c1)
+        out[n, 2] = np.float32((p0 * a2 + p1 * b2) + p2 * c2)
+        out[n, 3] = np.float32((p0 * a3 + p1 * b3) + p2 * c3)
+
+
+@jit(fastmath=False, nogil=True)
+def _vertices_kernel(p, tri, tris, vals, out):
+    # The same for any component count.
+    for n in range(p.shape[0]):
+        t = tri[n]
+        v0 = tris[t, 0]
+        v1 = tris[t, 1]
+        v2 = tris[t, 2]
+        for c in range(vals.shape[1]):
+            acc = p[n, 0] * np.float64(vals[v0, c])
+            acc += p[n, 1] * np.float64(vals[v1, c])
+            acc += p[n, 2] * np.float64(vals[v2, c])
+            out[n, c] = np.float32(acc)
 
 
 def interpolate_vertices(p: np.ndarray, tri: np.ndarray, tris: np.ndarray, values,
                          engine: str = "numba") -> list:
-    """:func:`interpolate_weighted` of several per-vertex attributes at once, bit for bit:
+    """:func:`interpolate_weighted` of per-vertex attributes, bit for bit:
     attribute k of fragment n is sum_i p[n, i] values[k][tris[tri[n], i]] in float64, rounded
     once to float32.
 
@@ -406,29 +419,32 @@ def interpolate_vertices(p: np.ndarray, tri: np.ndarray, tris: np.ndarray, value
         Triangle of each fragment.
     tris : int (T, 3)
         Vertex rows of each triangle.
-    values : sequence of float32 (V, C)
-        The attributes per vertex (the same C for all; ValueError otherwise).
+    values : sequence of float32 (V, C_k)
+        The attributes per vertex.
     engine : {"numba", "numpy"}
         Identical results.
 
     Returns
     -------
-    list of float32 (N, C), one per attribute
+    list of float32 (N, C_k), one per attribute
     """
     values = [np.ascontiguousarray(v, np.float32) for v in values]
     if not values:
         return []
-    if len({v.shape[1] for v in values}) != 1:
-        raise ValueError("interpolate_vertices: every attribute needs the same component count")
     if engine == "numba":
         n = p.shape[0]
-        outs = tuple(np.empty((n, v.shape[1]), np.float32) for v in values)
         p, tri = np.ascontiguousarray(p), np.ascontiguousarray(tri)
         tris = np.ascontiguousarray(tris, np.int64)
-        vals = tuple(values)
-        run_lanes(lambda a, b: _vertices_kernel(p[a:b], tri[a:b], tris, vals,
-                                                tuple(o[a:b] for o in outs)), n)
-        return list(outs)
+        outs = []
+        for v in values:
+            # one pass per attribute: its output is written as one stream (a pass over all
+            # attributes at once, seven output streams, measured 1.7x slower per attribute)
+            out = np.empty((n, v.shape[1]), np.float32)
+            kern = _vertices4_kernel if v.shape[1] == 4 else _vertices_kernel
+            run_lanes(lambda a, b, v=v, out=out, kern=kern:
+                      kern(p[a:b], tri[a:b], tris, v, out[a:b]), n)
+            outs.append(out)
+        return outs
     if engine != "numpy":
         raise ValueError(f"unknown engine {engine!r} (use 'numba' or 'numpy')")
     rows = np.asarray(tris)[tri]                   # (N, 3) vertex rows of each fragment

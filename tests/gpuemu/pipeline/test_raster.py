@@ -281,7 +281,7 @@ def test_lod_executors_are_bit_identical():
 
 @pytest.mark.parametrize("engine", ["numba", "numpy"])
 def test_interpolate_vertices_is_the_per_triangle_interpolation_bit_for_bit(engine):
-    # The fused pass over several attributes, read through the triangles' vertex rows, gives
+    # Attributes read through the triangles' vertex rows (one kernel pass each) give
     # exactly sum_i p_i f_i in float64 rounded once (written here from the definition), and
     # so exactly interpolate_weighted of the per-triangle copies.
     rng = np.random.default_rng(21)
@@ -292,7 +292,7 @@ def test_interpolate_vertices_is_the_per_triangle_interpolation_bit_for_bit(engi
     tris = rng.integers(0, V, (T, 3))
     inv_w = 1.0 / rng.uniform(0.1, 5.0, (T, 3))
     p = raster.perspective_weights(r.bary, r.tri, inv_w, engine)
-    values = [rng.normal(0, 3, (V, 4)).astype(np.float32) for _ in range(3)]
+    values = [rng.normal(0, 3, (V, c)).astype(np.float32) for c in (4, 4, 3)]
     values[1][::7] = np.float32(1e-38)                     # float32 subnormal products
     got = raster.interpolate_vertices(p, r.tri, tris, values, engine)
     assert len(r) > 200 and len(got) == 3
@@ -301,7 +301,7 @@ def test_interpolate_vertices_is_the_per_triangle_interpolation_bit_for_bit(engi
         f = v.astype(np.float64)
         want = ((p[:, 0:1] * f[rows[:, 0]] + p[:, 1:2] * f[rows[:, 1]])
                 + p[:, 2:3] * f[rows[:, 2]]).astype(np.float32)
-        assert g.dtype == np.float32 and g.shape == (len(r), 4)
+        assert g.dtype == np.float32 and g.shape == (len(r), v.shape[1])
         assert g.tobytes() == want.tobytes()
         old = raster.interpolate_weighted(p, r.tri, v[tris], engine)
         assert g.tobytes() == old.tobytes()
@@ -319,9 +319,3 @@ def test_interpolate_vertices_rejects_an_unknown_engine():
                                     np.zeros((1, 3), np.int64), [np.zeros((1, 4), np.float32)],
                                     "cuda")
 
-
-def test_interpolate_vertices_needs_one_component_count():
-    with pytest.raises(ValueError, match="same component count"):
-        raster.interpolate_vertices(np.zeros((1, 3)), np.zeros(1, np.int64),
-                                    np.zeros((1, 3), np.int64),
-                                    [np.zeros((1, 4), np.float32), np.zeros((1, 2), np.float32)])
