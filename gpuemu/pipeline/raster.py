@@ -438,7 +438,7 @@ def interpolate_vertices(p: np.ndarray, tri: np.ndarray, tris: np.ndarray, value
         outs = []
         for v in values:
             # one pass per attribute: its output is written as one stream (a pass over all
-            # attributes at once, seven output streams, measured 1.7x slower per attribute)
+            # attributes at once, seven output streams, measured 1.4-1.8x slower on real batches)
             out = np.empty((n, v.shape[1]), np.float32)
             kern = _vertices4_kernel if v.shape[1] == 4 else _vertices_kernel
             run_lanes(lambda a, b, v=v, out=out, kern=kern:
