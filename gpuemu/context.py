@@ -1972,6 +1972,12 @@ class Context(ArbFragmentProgramMixin):
             Use ``obj`` only while all these caps are enabled (e.g. ``gl.REGISTER_COMBINERS_NV``
             or ``(gl.TEXTURE_SHADER_NV, gl.REGISTER_COMBINERS_NV)``). Without it, ``obj``
             replaces the conventional texture environment unconditionally.
+
+        Notes
+        -----
+        Optional attributes of ``obj`` limit what is interpolated for it: ``texture_units``
+        (the TEXi it reads; default all) and ``attributes_read`` (which of ``"COL1"`` and
+        ``"FOGC"`` it reads; default both; ``COL0`` is always interpolated).
         """
         if obj is not None and not callable(getattr(obj, "shade", None)):
             raise TypeError("set_fragment_shader: the object needs a shade(frags, textures) "
@@ -2320,10 +2326,16 @@ class Context(ArbFragmentProgramMixin):
         used_tex = self._used_tex_units()
         shader = self.active_fragment_shader()
         # Only what the fragment stage reads: the secondary color when color sum applies
-        # (always with lighting, 3.9), the fog coordinate when fog is on (a plugged
-        # configuration gets both).
-        need_sec = shader is not None or vp_mode or self.color_sum or lit
-        need_fog = shader is not None or self.fog.enabled
+        # (always with lighting, 3.9), the fog coordinate when fog is on. A plugged
+        # configuration replaces texenv, color sum and fog: it gets both unless it declares
+        # ``attributes_read`` (which of "COL1", "FOGC" it reads; COL0 is always there).
+        declared = getattr(shader, "attributes_read", None) if shader is not None else None
+        if declared is not None:
+            declared = frozenset(declared)
+            need_sec, need_fog = "COL1" in declared, "FOGC" in declared
+        else:
+            need_sec = shader is not None or vp_mode or self.color_sum or lit
+            need_fog = shader is not None or self.fog.enabled
         cols = ["COL0"] + (["COL1"] if need_sec else [])
         names = cols + (["BFC" + c[3] for c in cols] if two_side else []) + \
             (["FOGC"] if need_fog else []) + [f"TEX{u}" for u in used_tex]

@@ -19,7 +19,8 @@ __all__ = ["PATH", "NvCellShader"]
 class NvCellShader:
     """The texture shader and the register combiners chained as one fragment stage.
 
-    ``texture_units`` tells the context which texture coordinates to interpolate.
+    ``texture_units`` and ``attributes_read`` tell the context which texture coordinates and
+    colours to interpolate.
     """
 
     texture_units = (0, 1, 2, 3)
@@ -29,6 +30,13 @@ class NvCellShader:
         self.rc = combiners
         self.precision = precision
         self.engine = engine
+
+    @property
+    def attributes_read(self) -> frozenset:
+        """The interpolated colours the combiners read (the texture shader reads none, and no
+        fog register is passed): the context interpolates nothing else."""
+        regs = self.rc.registers_read
+        return frozenset(k for r, k in (("col0", "COL0"), ("col1", "COL1")) if r in regs)
 
     def shade(self, frags, bound):
         texs = {0: bound.get_target(0, gl.TEXTURE_3D), 3: bound.get_target(3, gl.TEXTURE_3D)}

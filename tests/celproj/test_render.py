@@ -470,3 +470,16 @@ def test_forcing_the_3d_table(path, model, extra):
     assert np.count_nonzero(base.pixels[..., :3]) > 50
     assert np.abs(one.pixels.astype(np.float64) - base.pixels).max() <= 1 / 255 + 1e-7
     assert one.stats["counts"] == base.stats["counts"]
+
+
+@pytest.mark.parametrize("rc_name, want", [("cellproj_geforce3.rc", frozenset()),
+                                           ("cellproj_modulate_geforce3.rc", {"COL0"})])
+def test_geforce3_stage_declares_the_colours_its_combiners_read(rc_name, want):
+    # out.rgb = tex3.rgb (the slides' setup) reads no interpolated colour; the modulated
+    # variant reads col0: the context then interpolates neither COL1 nor FOGC for them.
+    from gpuemu import programs, rc, ts
+    from celproj.paths.geforce3 import NvCellShader
+
+    shader = NvCellShader(ts.assemble(programs.read("weiler2002/cellproj_geforce3.ts")),
+                          rc.assemble(programs.read("weiler2002/" + rc_name)))
+    assert shader.attributes_read == want

@@ -563,6 +563,35 @@ def test_plugged_shader_gets_lod_on_request():
     np.testing.assert_allclose(probe.lod, 2.0, atol=1e-6)
 
 
+class _AttrProbe:
+    texture_units = ()
+
+    def __init__(self, declared=None):
+        if declared is not None:
+            self.attributes_read = declared
+
+    def shade(self, frags, textures):
+        self.seen = set(frags.attrs)
+        return np.tile(np.float32([1, 1, 1, 1]), (len(frags), 1)), None
+
+
+@pytest.mark.parametrize("declared, want", [(None, {"COL0", "COL1", "FOGC"}),
+                                            (frozenset(), {"COL0"}),
+                                            ({"COL1"}, {"COL0", "COL1"}),
+                                            ({"FOGC"}, {"COL0", "FOGC"})])
+def test_plugged_shader_gets_only_the_colours_it_declares(declared, want):
+    # A plugged stage replaces texenv, color sum and fog; without a declaration it gets the
+    # secondary colour and the fog coordinate anyway, with one only what it names.
+    ctx = Context(8, 8, color="float32", strict=True)
+    probe = _AttrProbe(declared)
+    ctx.set_fragment_shader(probe)
+    ctx.Enable(gl.FOG)
+    ctx.Enable(gl.COLOR_SUM)
+    pos = np.float32([[-1, -1], [1, -1], [1, 1], [-1, 1]])
+    ctx.draw(gl.QUADS, pos)
+    assert {k for k in probe.seen if k.startswith(("COL", "FOG"))} == want
+
+
 def test_texenv_can_be_routed_for_other_targets():
     ctx = Context(2, 2)
     seen = []
