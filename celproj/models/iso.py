@@ -37,6 +37,7 @@ import numpy as np
 
 from gpuemu import gl, programs
 
+from ..paths.float_ import FloatCellShader
 from . import Blend, ModelRequest, ModelSetup, register
 
 __all__ = ["iso_table", "first_crossing", "isolit_program", "light_parameters", "iso_setup",
@@ -296,28 +297,19 @@ def make_shader(texels_fn, modulate: bool, exact_segment=None, alpha_test: bool 
     return shader
 
 
-class FloatModulatedShader:
-    """The float path's fragment stage for these models: the exact exit point
-    (:func:`celproj.paths.float_.exit_quantities`), the exact segment value, times the
-    interpolated primary colour's RGB when ``modulate``."""
-
-    texture_units = (0, 1, 2, 3)
+class FloatModulatedShader(FloatCellShader):
+    """The float path's fragment stage for these models: the float path's own
+    (:class:`celproj.paths.float_.FloatCellShader`: exact exit point, exact segment value),
+    times the interpolated primary colour's RGB when ``modulate``."""
 
     def __init__(self, setup, res, modulate: bool, exact_segment=None):
-        self.setup, self.res, self.modulate = setup, res, modulate
-        self.segment = exact_segment or setup.segment_rgba
+        super().__init__(setup, res, exact_segment)
+        self.modulate = modulate
 
     def shade(self, frags, bound):
-        from ..paths.float_ import exit_quantities
-        a = frags.attrs
-        m, sb, sf, ld = exit_quantities(a["TEX0"], a["TEX1"], a["TEX2"], a["TEX3"])
-        l = np.maximum(ld.astype(np.float64) * self.res.thickness, 0.0)
-        if self.setup.table == "2d":
-            l = np.ones_like(l)
-        rgba = np.asarray(self.segment(self.res.to_tf_units(sf), self.res.to_tf_units(sb), l),
-                          np.float64)
+        rgba = self.segment_values(frags)
         if self.modulate:
-            rgba[:, :3] *= a["COL0"][:, :3].astype(np.float64)
+            rgba[:, :3] *= frags.attrs["COL0"][:, :3].astype(np.float64)
         return rgba.astype(np.float32), np.ones(len(frags), bool)
 
 

@@ -44,18 +44,24 @@ class FloatCellShader:
 
     texture_units = (0, 1, 2, 3)
 
-    def __init__(self, setup, res: TableResources):
+    def __init__(self, setup, res: TableResources, segment=None):
         self.setup = setup
         self.res = res
+        self.segment = segment or setup.segment_rgba
 
-    def shade(self, frags, bound):
+    def segment_values(self, frags) -> np.ndarray:
+        """float64 (N, 4): the segment RGBA of each fragment from its exact exit point (the
+        length ignored, ``l = 1``, for a model with a 2D table)."""
         a = frags.attrs
         m, sb, sf, ld = exit_quantities(a["TEX0"], a["TEX1"], a["TEX2"], a["TEX3"])
         l = np.maximum(ld.astype(np.float64) * self.res.thickness, 0.0)
         if self.setup.table == "2d":
             l = np.ones_like(l)
-        rgba = self.setup.segment_rgba(self.res.to_tf_units(sf), self.res.to_tf_units(sb), l)
-        return np.asarray(rgba, np.float32), np.ones(len(frags), bool)
+        return np.asarray(self.segment(self.res.to_tf_units(sf), self.res.to_tf_units(sb), l),
+                          np.float64)
+
+    def shade(self, frags, bound):
+        return self.segment_values(frags).astype(np.float32), np.ones(len(frags), bool)
 
 
 class FloatPath:
