@@ -269,12 +269,26 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
-def _view(text: str):
+def parse_view(text: str) -> tuple:
+    """``"AZ,EL"`` -> ``(azimuth, elevation)`` floats (the subcommands' ``--view``).
+
+    Raises
+    ------
+    ValueError
+        Not two comma-separated numbers; the message names the option.
+    """
     try:
         az, el = (float(v) for v in text.split(","))
     except ValueError:
-        raise SystemExit(f"celproj: error: --view wants AZIMUTH,ELEVATION, got {text!r}") from None
+        raise ValueError(f"--view wants AZIMUTH,ELEVATION, got {text!r}") from None
     return az, el
+
+
+def _view(text: str):
+    try:
+        return parse_view(text)
+    except ValueError as exc:
+        raise SystemExit(f"celproj: error: {exc}") from None
 
 
 def main(argv=None) -> int:

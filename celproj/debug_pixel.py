@@ -418,18 +418,14 @@ def _parse_where(words):
 def debug_pixel_command(args, out=None, err=None, stdin=None) -> int:
     """Run ``celproj debug-pixel``; returns the exit status (2 for bad arguments)."""
     from .camera import Camera
+    from .cli import parse_view
     from .render import RenderError
 
     out = out or sys.stdout
     err = err or sys.stderr
     try:
         mesh, x, y = _parse_where(args.where)
-        try:
-            view = tuple(float(v) for v in args.view.split(","))
-            if len(view) != 2:
-                raise ValueError
-        except ValueError:
-            raise ValueError(f"--view wants AZIMUTH,ELEVATION, got {args.view!r}") from None
+        view = parse_view(args.view)
         iso = [float(v) for v in args.iso.split(",")] if args.iso else None
         camera = Camera.load(args.camera) if args.camera else None
         if (args.debug or args.vertex is not None) and args.fragment is None:

@@ -54,6 +54,7 @@ def add_parser(sub):
 
 def report_command(args, out=None, err=None) -> int:
     """Run ``celproj report ...``; returns the exit status (2 for bad arguments)."""
+    from ..cli import parse_view
     from ..render import RenderError
 
     out = out or sys.stdout
@@ -73,11 +74,9 @@ def report_command(args, out=None, err=None) -> int:
         if which == "error-vs-time":
             from .error_vs_time import error_vs_time
             try:
-                view = tuple(float(v) for v in args.view.split(","))
-                if len(view) != 2:
-                    raise ValueError
-            except ValueError:
-                raise RenderError(f"--view wants AZIMUTH,ELEVATION, got {args.view!r}") from None
+                view = parse_view(args.view)
+            except ValueError as exc:
+                raise RenderError(str(exc)) from None
             if args.repeats is not None and args.repeats < 1:
                 raise RenderError(f"--repeats must be at least 1, got {args.repeats}")
             if args.size is not None and not 4 <= args.size <= 4096:
