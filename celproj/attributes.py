@@ -38,7 +38,8 @@ import numpy as np
 
 from .mesh import TetMesh
 
-__all__ = ["CellProjectionArrays", "build_arrays", "recentre_origin", "translation",
+__all__ = ["CellProjectionArrays", "build_arrays", "recentre_origin", "recentre_mode",
+           "translation",
            "VERTICES_PER_CELL", "RECENTRE_BITS"]
 
 VERTICES_PER_CELL = 12  # 4 faces x 3 vertices
@@ -47,6 +48,16 @@ VERTICES_PER_CELL = 12  # 4 faces x 3 vertices
 #: ``2**RECENTRE_BITS`` times the grid step (the power of two at least the mesh's extent), i.e.
 #: where float32 positions would lose more than this many of their 24 bits to the offset.
 RECENTRE_BITS = 4
+
+
+def recentre_mode(mode) -> str:
+    """The name of a ``recentre`` mode: ``"auto"``, ``"on"`` or ``"off"`` (True / False name
+    ``"on"`` / ``"off"``); ValueError for anything else."""
+    if mode is True or mode is False:
+        return "on" if mode else "off"
+    if mode not in ("auto", "on", "off"):
+        raise ValueError(f"recentre must be 'auto', 'on' or 'off', got {mode!r}")
+    return mode
 
 
 def recentre_origin(bounds, mode="auto") -> np.ndarray:
@@ -67,10 +78,7 @@ def recentre_origin(bounds, mode="auto") -> np.ndarray:
     ValueError
         An unknown mode, or non-finite bounds.
     """
-    if mode is True or mode is False:
-        mode = "on" if mode else "off"
-    if mode not in ("auto", "on", "off"):
-        raise ValueError(f"recentre must be 'auto', 'on' or 'off', got {mode!r}")
+    mode = recentre_mode(mode)
     b = np.asarray(bounds, np.float64).reshape(2, 3)
     if not np.all(np.isfinite(b)):
         raise ValueError("recentre: the mesh bounds are not finite")

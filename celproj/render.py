@@ -33,7 +33,8 @@ import numpy as np
 
 from gpuemu import gl
 
-from .attributes import build_arrays, program_parameters, recentre_origin, translation
+from .attributes import (build_arrays, program_parameters, recentre_mode, recentre_origin,
+                         translation)
 from .camera import Camera
 from .mesh import TetMesh
 from .models import ModelRequest, model_setup
@@ -433,11 +434,11 @@ class Renderer:
             batch_cells = 0
         if batch_cells < 1:
             raise RenderError("batch_cells must be a positive integer")
-        if recentre is True or recentre is False:
-            recentre = "on" if recentre else "off"
-        if recentre not in ("auto", "on", "off"):
-            raise RenderError(f"recentre must be 'auto', 'on' or 'off', got {recentre!r}")
-        origin = recentre_origin(mesh.bounds, recentre)
+        try:
+            recentre = recentre_mode(recentre)
+            origin = recentre_origin(mesh.bounds, recentre)
+        except ValueError as exc:
+            raise RenderError(str(exc)) from None
         tf_obj = load_tf(tf, mesh)
         iso_t = tuple(float(v) for v in (iso or ()))
         req = ModelRequest(tf=tf_obj, iso=iso_t, lights=list(lights or []), path=path,

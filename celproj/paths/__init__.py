@@ -24,7 +24,8 @@ import importlib
 
 import numpy as np
 
-__all__ = ["get_path", "PATHS", "TableResources", "table_texels", "forced_3d"]
+__all__ = ["get_path", "PATHS", "TableResources", "table_texels", "forced_3d",
+           "clear_table_cache"]
 
 PATHS = ("geforce3", "radeon8500", "float")
 
@@ -120,6 +121,11 @@ def table_texels(setup, res: TableResources) -> np.ndarray:
         _TABLE_CACHE.pop(next(iter(_TABLE_CACHE)))
     _TABLE_CACHE[key] = data
     return data
+
+
+def clear_table_cache() -> None:
+    """Forget every cached table (:func:`table_texels`): the next render builds its own."""
+    _TABLE_CACHE.clear()
 
 
 def forced_3d(texels_fn, setup, res) -> np.ndarray:

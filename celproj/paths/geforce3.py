@@ -30,13 +30,11 @@ class NvCellShader:
         self.rc = combiners
         self.precision = precision
         self.engine = engine
-
-    @property
-    def attributes_read(self) -> frozenset:
-        """The interpolated colours the combiners read (the texture shader reads none, and no
-        fog register is passed): the context interpolates nothing else."""
-        regs = self.rc.registers_read
-        return frozenset(k for r, k in (("col0", "COL0"), ("col1", "COL1")) if r in regs)
+        # The interpolated colours the combiners read (the texture shader reads none, and no
+        # fog register is passed): the context interpolates nothing else for this stage.
+        regs = combiners.registers_read
+        self.attributes_read = frozenset(k for r, k in (("col0", "COL0"), ("col1", "COL1"))
+                                         if r in regs)
 
     def shade(self, frags, bound):
         texs = {0: bound.get_target(0, gl.TEXTURE_3D), 3: bound.get_target(3, gl.TEXTURE_3D)}

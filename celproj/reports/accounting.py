@@ -61,11 +61,6 @@ def _median_time(fn, repeats: int) -> float:
     return float(np.median(ts))
 
 
-def _clear_tables() -> None:
-    from ..paths import _TABLE_CACHE
-    _TABLE_CACHE.clear()
-
-
 def forced_savings(renderer, render_kwargs: dict, parts, *, repeats: int = 3,
                    cold_tables: bool = False) -> dict:
     """Median render time with each of ``parts`` forced on minus the median without.
@@ -90,6 +85,8 @@ def forced_savings(renderer, render_kwargs: dict, parts, *, repeats: int = 3,
         ``part -> (seconds saved (float, may be slightly negative), median seconds without,
         median seconds forced)``.
     """
+    from ..paths import clear_table_cache
+
     kw = {k: v for k, v in render_kwargs.items() if k != "force"}
     kw.setdefault("progress", False)
     variants = [()] + [(p,) for p in parts]
@@ -99,7 +96,7 @@ def forced_savings(renderer, render_kwargs: dict, parts, *, repeats: int = 3,
     for _ in range(max(int(repeats), 1)):
         for v in variants:
             if cold_tables:
-                _clear_tables()
+                clear_table_cache()
             t0 = time.perf_counter()
             renderer.render(force=v, **kw)
             ts[v].append(time.perf_counter() - t0)
