@@ -52,9 +52,21 @@ def test_cache_key_is_the_plan_not_the_data():
     assert not np.array_equal(ra.rgba[1], rb.rgba[1])   # the matrix and texture are data
 
 
+# Every value an array strategy draws must be a float32 exactly: hypothesis (6.175 and later)
+# rejects an element that changes when stored, and 1e-38 is not a float32 (it rounds to the
+# denormal 0x006ce3ee). The denormals here are exact float32 values (2^-130, the smallest
+# normal's neighbour 2^-126 - 2^-149), so every hypothesis release accepts them.
+SPECIALS = [0.0, -0.0, 1.0, -1.0, np.inf, -np.inf, np.nan, 2.0 ** -130, -(2.0 ** -130),
+            2.0 ** -126 - 2.0 ** -149, 2.0 ** -126, 3.4028234663852886e38]
 finite = st.floats(-4, 4, width=32)
-special = st.sampled_from([0.0, -0.0, 1.0, -1.0, np.inf, -np.inf, np.nan, 1e-38])
+special = st.sampled_from(SPECIALS)
 value = st.one_of(finite, special)
+
+
+def test_special_values_are_float32_exact():
+    for v in SPECIALS:
+        if v == v:
+            assert float(np.float32(v)) == v, v
 
 
 @settings(max_examples=30, deadline=None)
