@@ -36,6 +36,7 @@ import numpy as np
 from .. import gl
 from .._kernel_cache import jit, jit_generated
 from .fragments import Fragments
+from .lanes import LaneCode, indent
 from .framebuffer import UNORM8_TO_FLOAT, Framebuffer, quantize_unorm8
 from .state import FragmentOpsState
 
@@ -350,62 +351,104 @@ def _term_src(color: str, factor: str | None) -> str:
     return f"({color} * {factor})"
 
 
-def _stencil_write_src(op: int, indent: str) -> list[str]:
+def _stencil_write_src(op: int, P: str = "") -> list[str]:
     if op == gl.KEEP:
         return []
-    return [f"{indent}sbuf[p] = np.uint8((s & nwm) | (({STENCIL_OP_SOURCE[op]}) & wm))",
-            f"{indent}swrites += 1"]
+    return [f"{P}sbuf[p] = np.uint8((s & {P}nwm) | (({STENCIL_OP_SOURCE[op]}) & {P}wm))",
+            f"{P}swrites += 1"]
 
 
-def _kernel_source(key) -> str:
+def ops_lane(key, prefix: str = "") -> LaneCode:
+    """The ordered per-fragment operations of one fragment (stencil test, depth test, blend or
+    logic op, writes) for the state ``key`` (:func:`state_key`), as a
+    :class:`~gpuemu.pipeline.lanes.LaneCode`.
+
+    Inputs (locals): ``p`` the pixel's flat index, ``fz`` the fragment's depth in the depth
+    buffer's fixed point (uint32; only with a depth test), ``fs0`` .. ``fs3`` the fragment's
+    color already in the buffer's storage (uint8 k or float32; only the components read).
+    A fragment that fails a test ends with ``continue``. The counters are locals named
+    ``killed``, ``dwrites``, ``passed``, ``skilled``, ``swrites`` (with ``prefix``), set to 0
+    in ``setup`` and added to ``counts[0..4]`` by :attr:`finish`. Data arguments (with
+    ``prefix``): ``cbuf`` (npix, 4), ``dbuf``, ``cc`` (the clamped constant color), ``lut``
+    (uint8 -> float32), ``sbuf``, ``sp`` (stencil ref, value mask, write mask, smax),
+    ``counts`` (int64 (5,)).
+    """
+    P = prefix
     fmt, depth_func, depth_write, blend, mask, stencil, logic = key
     chans = [c for c in range(4) if mask[c]]
-    L = ["def ordered_kernel(pix, zq, src, cbuf, dbuf, cc, lut, sbuf, sp, counts):",
-         "    killed = 0", "    dwrites = 0", "    passed = 0", "    skilled = 0",
-         "    swrites = 0"]
-    blend_src = _blend_body(fmt, blend, chans) if blend is not None and chans else None
+    lane = LaneCode(key=("ops", key))
+    lane.args = [f"{P}{a}" for a in ("cbuf", "dbuf", "cc", "lut", "sbuf", "sp", "counts")]
+    lane.setup = [f"{P}{c} = 0" for c in ("killed", "dwrites", "passed", "skilled", "swrites")]
+    lane.inputs["p"] = "pixel"
+    blend_src = _blend_body(fmt, blend, chans, P) if blend is not None and chans else None
     if blend_src is not None:
-        L += [f"    c{c} = cc[{c}]" for c in range(4) if f"c{c}" in blend_src[1]]
+        lane.setup += [f"{P}c{c} = {P}cc[{c}]" for c in range(4) if f"c{c}" in blend_src[1]]
     if stencil is not None:
         sfunc, sfail, zfail, zpass = stencil
-        L += ["    ref = sp[0]", "    vm = sp[1]", "    wm = sp[2]", "    smax = sp[3]",
-              "    nwm = smax & ~wm", "    rv = ref & vm"]
-    L += ["    for i in range(pix.shape[0]):", "        p = pix[i]"]
+        lane.setup += [f"{P}ref = {P}sp[0]", f"{P}vm = {P}sp[1]", f"{P}wm = {P}sp[2]",
+                       f"{P}smax = {P}sp[3]", f"{P}nwm = {P}smax & ~{P}wm",
+                       f"{P}rv = {P}ref & {P}vm"]
+    L = lane.body
     if stencil is not None:
-        L += ["        s = np.int64(sbuf[p])"]
-        fail_src = ["            skilled += 1"] + _stencil_write_src(sfail, " " * 12) + \
-            ["            continue"]
+        L += [f"s = np.int64({P}sbuf[p])"]
+        fail_src = [f"    {P}skilled += 1"] + ["    " + x for x in _stencil_write_src(sfail, P)] \
+            + ["    continue"]
         if sfunc == gl.NEVER:
             L += [line[4:] for line in fail_src]
         elif sfunc != gl.ALWAYS:
-            L += [f"        if not (rv {_CMP_SRC[sfunc]} (s & vm)):"] + fail_src
+            L += [f"if not ({P}rv {_CMP_SRC[sfunc]} (s & {P}vm)):"] + fail_src
     if depth_func is not None:
-        zfail_src = (_stencil_write_src(zfail, " " * 12) if stencil is not None else []) + \
-            ["            killed += 1", "            continue"]
+        lane.inputs["fz"] = "depth"
+        zfail_src = (["    " + x for x in _stencil_write_src(zfail, P)]
+                     if stencil is not None else []) + [f"    {P}killed += 1", "    continue"]
         if depth_func == gl.NEVER:
             L += [line[4:] for line in zfail_src]
         elif depth_func != gl.ALWAYS:
-            L += [f"        if not (zq[i] {_CMP_SRC[depth_func]} dbuf[p]):"] + zfail_src
+            L += [f"if not (fz {_CMP_SRC[depth_func]} {P}dbuf[p]):"] + zfail_src
         if depth_write:
-            L += ["        dbuf[p] = zq[i]", "        dwrites += 1"]
+            L += [f"{P}dbuf[p] = fz", f"{P}dwrites += 1"]
     if stencil is not None:
-        L += _stencil_write_src(zpass, " " * 8)
-    L += ["        passed += 1"]
+        L += _stencil_write_src(zpass, P)
+    L += [f"{P}passed += 1"]
     if chans and logic is not None:
         for c in chans:
-            L += [f"        s = np.int64(src[i, {c}])", f"        d = np.int64(cbuf[p, {c}])",
-                  f"        cbuf[p, {c}] = np.uint8(({LOGIC_OP_SOURCE[logic]}) & 255)"]
+            lane.inputs[f"fs{c}"] = f"color[{c}]"
+            L += [f"s = np.int64(fs{c})", f"d = np.int64({P}cbuf[p, {c}])",
+                  f"{P}cbuf[p, {c}] = np.uint8(({LOGIC_OP_SOURCE[logic]}) & 255)"]
     elif chans and blend is None:
-        L += [f"        cbuf[p, {c}] = src[i, {c}]" for c in chans]
+        for c in chans:
+            lane.inputs[f"fs{c}"] = f"color[{c}]"
+            L += [f"{P}cbuf[p, {c}] = fs{c}"]
     elif chans:
+        for c in range(4):
+            if f"s{c}" in blend_src[1]:
+                lane.inputs[f"fs{c}"] = f"color[{c}]"
         L += blend_src[0]
-    L += ["    counts[0] += killed", "    counts[1] += dwrites", "    counts[2] += passed",
-          "    counts[3] += skilled", "    counts[4] += swrites"]
+    lane.finish = [f"{P}counts[0] += {P}killed", f"{P}counts[1] += {P}dwrites",
+                   f"{P}counts[2] += {P}passed", f"{P}counts[3] += {P}skilled",
+                   f"{P}counts[4] += {P}swrites"]
+    lane.env = {"np": np, "ONE": _ONE, "ZERO": _ZERO, "c01": _c01, "q8": _q8, "min": min,
+                "max": max, "minimum": min, "maximum": max}
+    return lane
+
+
+def _kernel_source(key) -> str:
+    """The staged ordered kernel: a loop in fragment order around :func:`ops_lane`."""
+    lane = ops_lane(key)
+    loads = ["p = pix[i]"]
+    if "fz" in lane.inputs:
+        loads.append("fz = zq[i]")
+    loads += [f"fs{c} = src[i, {c}]" for c in range(4) if f"fs{c}" in lane.inputs]
+    L = ["def ordered_kernel(pix, zq, src, cbuf, dbuf, cc, lut, sbuf, sp, counts):"]
+    L += indent(lane.setup, 1)
+    L.append("    for i in range(pix.shape[0]):")
+    L += indent(loads + lane.body, 2)
+    L += indent(lane.finish, 1)
     return "\n".join(L) + "\n"
 
 
-def _blend_body(fmt: str, blend: tuple, chans: list) -> tuple[list[str], set[str]]:
-    """Loop-body lines of blending the written channels ``chans``, and the names they read.
+def _blend_body(fmt: str, blend: tuple, chans: list, P: str = "") -> tuple[list[str], set[str]]:
+    """Lane-body lines of blending the written channels ``chans``, and the names they read.
 
     Only the source (``s0``..``s3``), destination (``d0``..``d3``) and constant color
     (``c0``..``c3``) components that an equation or factor of a written channel reads are
@@ -426,13 +469,17 @@ def _blend_body(fmt: str, blend: tuple, chans: list) -> tuple[list[str], set[str
                     gl.FUNC_REVERSE_SUBTRACT: f"{td} - {ts}"}[eq]
         exprs.append((c, expr))
     names = set(re.findall(r"\b[sdc][0-3]\b", " ".join(e for _, e in exprs)))
-    load = (lambda a, c: f"lut[{a}[{'i' if a == 'src' else 'p'}, {c}]]") if fmt == "rgba8" \
-        else (lambda a, c: f"{a}[{'i' if a == 'src' else 'p'}, {c}]")
-    body = [f"        s{c} = {load('src', c)}" for c in range(4) if f"s{c}" in names]
-    body += [f"        d{c} = {load('cbuf', c)}" for c in range(4) if f"d{c}" in names]
-    body += [f"        r{c} = {e}" for c, e in exprs]
+    if fmt == "rgba8":
+        def load(a, c):
+            return f"{P}lut[fs{c}]" if a == "src" else f"{P}lut[{P}cbuf[p, {c}]]"
+    else:
+        def load(a, c):
+            return f"fs{c}" if a == "src" else f"{P}cbuf[p, {c}]"
+    body = [f"s{c} = {load('src', c)}" for c in range(4) if f"s{c}" in names]
+    body += [f"d{c} = {load('cbuf', c)}" for c in range(4) if f"d{c}" in names]
+    body += [f"r{c} = " + re.sub(r"\bc([0-3])\b", P + r"c\1", e) for c, e in exprs]
     store = "q8" if fmt == "rgba8" else "c01"
-    body += [f"        cbuf[p, {c}] = {store}(r{c})" for c in chans]
+    body += [f"{P}cbuf[p, {c}] = {store}(r{c})" for c in chans]
     return body, names
 
 
@@ -456,8 +503,7 @@ def _get_kernel(key):
     if k is not None:
         return k
     src = _kernel_source(key)
-    ns = {"np": np, "ONE": _ONE, "ZERO": _ZERO, "c01": _c01, "q8": _q8, "min": min, "max": max,
-          "minimum": min, "maximum": max}
+    ns = ops_lane(key).env
     # the disk cache keys the kernel by its source and these globals (gpuemu._kernel_cache)
     k = jit_generated(src, "ordered_kernel", ns, "fragops", f"<fragment_ops kernel {key!r}>",
                       fastmath=False, nogil=True)

@@ -12,10 +12,11 @@ from __future__ import annotations
 import numpy as np
 
 from .._kernel_cache import jit, jit_generated, run_lanes
+from ..pipeline.lanes import LaneCode, indent
 from . import ir, ops
 from .plan import input_channels, make_plan
 
-__all__ = ["generate_source", "compile_kernel", "run_compiled", "cache_info"]
+__all__ = ["generate_source", "lane_code", "compile_kernel", "run_compiled", "cache_info"]
 
 _SLOT = {name: i for i, name in enumerate(ir.REGISTER_SLOTS)}
 _CACHE: dict = {}
@@ -37,45 +38,52 @@ def _nb_namespace() -> dict:
 
 
 class _Gen:
-    def __init__(self, hardware: bool):
+    def __init__(self, hardware: bool, prefix: str = ""):
         self.lines = []
         self.n = 0
         self.consts = {}
         self.hardware = hardware
+        self.prefix = prefix
 
     def tmp(self, expr: str) -> str:
         self.n += 1
-        name = f"t{self.n}"
-        self.lines.append(f"        {name} = {expr}")
+        name = f"{self.prefix}t{self.n}"
+        self.lines.append(f"{name} = {expr}")
         return name
 
     def f32(self, value: float) -> str:
         key = float(value)
         if key not in self.consts:
-            self.consts[key] = f"K{len(self.consts)}"
+            self.consts[key] = f"{self.prefix}K{len(self.consts)}"
         return self.consts[key]
 
     def q(self, expr: str) -> str:
         return f"quantize9_scalar({expr})" if self.hardware else expr
 
 
-def generate_source(prog: ir.Program, hardware: bool, present: tuple = ()) -> tuple:
-    """Python source of the kernel for ``prog``, and the float32 constants it names.
+def lane_code(prog: ir.Program, hardware: bool, present: tuple = (),
+              prefix: str = "") -> LaneCode:
+    """One fragment's combiner code (:class:`~gpuemu.pipeline.lanes.LaneCode`).
 
-    The kernel is ``kernel(<one (N, 4) float32 array per register in present>, consts, out)``:
-    ``present`` names the supplied registers in :data:`program.REGISTER_INPUTS` order (an
-    absent one reads as 0, fog alpha as 1); ``consts`` is float32 (num_stages + 1, 2, 4), the
-    last row the global constants for the final combiner; ``out`` float32 (N, 4). Register
-    loads are clamped to [-1, 1] (and quantised in hardware precision) inside the kernel.
+    Locals (names start with ``prefix``): inputs ``{reg}_{ch}`` (float32, unclamped) for the
+    channels read of each supplied register in ``present`` (:data:`program.REGISTER_INPUTS`
+    names; an absent one reads as 0, fog alpha as 1); outputs ``out0`` .. ``out3``. Data
+    argument ``consts``: float32 (num_stages + 1, 2, 4), the last row the global constants for
+    the final combiner. Register loads are clamped to [-1, 1] (and quantised in hardware
+    precision) in the body.
     """
+    P = prefix
     plan = make_plan(prog)
-    g = _Gen(hardware)
+    g = _Gen(hardware, P)
     cur = {}
+    lane = LaneCode(args=[f"{P}consts"])
 
     def load(reg: str, ch: int) -> str:
         key = ("in", reg, ch)
         if key not in cur:
-            cur[key] = g.tmp(g.q(f"load_clamp({reg}[i, {ch}])"))
+            name = f"{P}{reg}_{ch}"
+            lane.inputs[name] = f"{reg}[{ch}]"
+            cur[key] = g.tmp(g.q(f"load_clamp({name})"))
         return cur[key]
 
     for reg, ch in sorted(plan.loads, key=lambda rc: (_SLOT[rc[0]], rc[1])):
@@ -93,7 +101,7 @@ def generate_source(prog: ir.Program, hardware: bool, present: tuple = ()) -> tu
     def const_ch(stage_row: int, reg: str, ch: int) -> str:
         key = (f"{reg}@{stage_row}", ch)
         if key not in cur:
-            cur[key] = g.tmp(f"consts[{stage_row}, {int(reg[-1])}, {ch}]")
+            cur[key] = g.tmp(f"{P}consts[{stage_row}, {int(reg[-1])}, {ch}]")
         return cur[key]
 
     def read(reg: str, ch: int, row: int) -> str:
@@ -127,7 +135,7 @@ def generate_source(prog: ir.Program, hardware: bool, present: tuple = ()) -> tu
         return [g.tmp(f"{x} * {y}") for x, y in zip(a, b)]
 
     for s, stage in enumerate(prog.stages):
-        g.lines.append(f"        # general combiner stage {s}")
+        g.lines.append(f"# general combiner stage {s}")
         writes = []
         for p, alpha, live in ((stage.rgb, False, plan.stages[s][0]),
                                (stage.alpha, True, plan.stages[s][1])):
@@ -160,7 +168,7 @@ def generate_source(prog: ir.Program, hardware: bool, present: tuple = ()) -> tu
             cur[key] = name
     f = prog.final
     row = len(prog.stages)
-    g.lines.append("        # final combiner")
+    g.lines.append("# final combiner")
     if plan.final_product:
         e, ff = var(f.e, 3, row), var(f.f, 3, row)
         for c in range(3):
@@ -176,11 +184,36 @@ def generate_source(prog: ir.Program, hardware: bool, present: tuple = ()) -> tu
     gg = var(f.g, 1, row)
     for ch in range(3):
         v = g.tmp(g.q(f"final_rgb({a[ch]}, {b[ch]}, {c_[ch]}, {d[ch]})"))
-        g.lines.append(f"        out[i, {ch}] = {v}")
-    g.lines.append(f"        out[i, 3] = {g.q(gg[0])}")
-    args = ", ".join(tuple(present) + ("consts", "out"))
-    head = [f"def kernel({args}):", "    for i in range(out.shape[0]):"]
-    return "\n".join(head + g.lines) + "\n", {v: np.float32(k) for k, v in g.consts.items()}
+        g.lines.append(f"{P}out{ch} = {v}")
+    g.lines.append(f"{P}out3 = {g.q(gg[0])}")
+    for ch in range(4):
+        lane.outputs[f"{P}out{ch}"] = f"out[{ch}]"
+    lane.body = g.lines
+    lane.env = dict(_nb_namespace())
+    lane.env.update({v: np.float32(k) for k, v in g.consts.items()})
+    lane.key = ("rc", prog, hardware, tuple(present))
+    return lane
+
+
+def generate_source(prog: ir.Program, hardware: bool, present: tuple = ()) -> tuple:
+    """Python source of the staged kernel for ``prog`` (a loop around :func:`lane_code`), and
+    the float32 constants it names.
+
+    The kernel is ``kernel(<one (N, 4) float32 array per register in present>, consts, out)``:
+    ``present`` names the supplied registers in :data:`program.REGISTER_INPUTS` order.
+    """
+    lane = lane_code(prog, hardware, present)
+    loads = []
+    for name in lane.inputs:
+        reg, ch = name.rsplit("_", 1)
+        loads.append(f"{name} = {reg}[i, {ch}]")
+    stores = [f"out[i, {ch}] = out{ch}" for ch in range(4)]
+    L = [f"def kernel({', '.join(list(present) + ['consts', 'out'])}):",
+         "    for i in range(out.shape[0]):"]
+    L += indent(loads + lane.body + stores, 2)
+    src = "\n".join(L) + "\n"
+    consts = {k: v for k, v in lane.env.items() if k.startswith("K") and k[1:].isdigit()}
+    return src, consts
 
 
 def compile_kernel(prog: ir.Program, hardware: bool, present: tuple = ()):

@@ -223,9 +223,12 @@ def test_fragment_ops_disabled_tests_leave_no_code():
     for absent in ("zq", "dbuf", "sbuf", "lut[", "q8(", "cc[", "np.int64(src"):
         assert absent not in loop, absent
     assert [ln.strip() for ln in loop.splitlines() if "cbuf" in ln] == \
-        [f"cbuf[p, {c}] = src[i, {c}]" for c in range(4)]
+        [f"cbuf[p, {c}] = fs{c}" for c in range(4)]
+    assert [ln.strip() for ln in loop.splitlines() if "src[" in ln] == \
+        [f"fs{c} = src[i, {c}]" for c in range(4)]
     state.depth.enabled = True
-    assert "zq[i] < dbuf[p]" in _src(fb, state)     # LESS is the initial depth function
+    src = _src(fb, state)
+    assert "fz = zq[i]" in src and "fz < dbuf[p]" in src  # LESS is the initial depth function
 
 
 def test_fragment_ops_depth_test_without_buffer_and_masked_channels():
@@ -248,7 +251,7 @@ def test_fragment_ops_blend_loads_only_what_the_factors_read():
     src = _src(fb, state)
     # rgb = s * s.a + d * (1 - s.a): the destination alpha and the constant color are unread
     assert "d3 =" not in src and "cc[" not in src and "cbuf[p, 3]" not in src
-    assert "s3 = lut[src[i, 3]]" in src
+    assert "s3 = lut[fs3]" in src and "fs3 = src[i, 3]" in src
     state.blend.src_rgb = gl.CONSTANT_COLOR
     state.blend.dst_rgb = gl.ZERO
     src = _src(fb, state)
