@@ -531,7 +531,9 @@ class Renderer:
         for attr, arr in streams:
             ctx.VertexAttribPointerNV(attr, 4, gl.FLOAT, 0, arr)
             ctx.EnableClientState(gl.VERTEX_ATTRIB_ARRAY0_NV + attr)
-        path_info = pth.configure(ctx, setup, res, engine=engine)
+        # the plugged stages' own (staged) kernels: Numba's behind the fused engine
+        path_info = pth.configure(ctx, setup, res,
+                                  engine="numba" if engine == "fused" else engine)
         ctx.Enable(gl.CULL_FACE)
         ctx.CullFace(gl.BACK)
         b = setup.blend

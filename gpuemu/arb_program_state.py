@@ -324,6 +324,6 @@ class ArbFragmentProgramMixin(LightingCommands):
             # env/local are the context's arrays and state a view of the context: the bound
             # program reads them at each draw (3.11.4.1: parameters bound to GL state track it)
             b = prog.bind(env=st["env"], local=st["local"][st["bound"]],
-                          state=ContextState(self), engine=self.engine)
+                          state=ContextState(self), engine=self._staged_engine)
             st["binding"][st["bound"]] = b
         return b

@@ -30,6 +30,7 @@ import numpy as np
 from . import gl
 from .arb_program_state import ArbFragmentProgramMixin
 from .errors import GLError
+from .pipeline import fused as _fused
 from .pipeline import geometry, raster
 from .pipeline import lighting as _lighting
 from .pipeline import texgen as _texgen
@@ -41,6 +42,9 @@ from .vp import tracking
 
 __all__ = ["Context", "DrawStats", "BoundTextures"]
 
+#: The engines: "fused" (one generated routine per draw state, the default), "numba" (the
+#: staged engine's compiled kernels), "numpy" (the staged reference interpreter).
+ENGINES = ("fused", "numba", "numpy")
 MAX_TEXTURE_UNITS = 8
 #: MAX_TEXTURE_IMAGE_UNITS_ARB (ARB_fragment_program; 16 like the Radeon 9700): texture objects
 #: can be bound on units 0..15 for fragment programs, while the fixed-function texture state
@@ -104,6 +108,12 @@ class DrawStats:
         Wall time per stage: "vertex", "geometry", "raster", "interpolate", "shade", "ops".
     counters : dict
         The per-fragment counters of the back end (FragmentCounters.as_dict()).
+    engine : str
+        The engine that rasterized, shaded and blended the draw: ``"fused"`` (one generated
+        routine per draw state, :mod:`gpuemu.pipeline.fused`), ``"numba"`` (staged, compiled)
+        or ``"numpy"`` (staged, the reference interpreter).
+    fallback : str
+        Why a context whose engine is ``"fused"`` ran this draw staged ("" otherwise).
     """
 
     vertices: int = 0
@@ -119,6 +129,8 @@ class DrawStats:
     written: int = 0
     seconds: dict = field(default_factory=dict)
     counters: dict = field(default_factory=dict)
+    engine: str = ""
+    fallback: str = ""
 
     def add(self, other: "DrawStats") -> None:
         for k in ("vertices", "primitives", "triangles", "clipped", "culled", "segments",
@@ -299,8 +311,8 @@ class Context(ArbFragmentProgramMixin):
         from .pipeline.state import FogState, FragmentOpsState, PolygonOffsetState, \
             TexUnitState
 
-        if engine not in ("numba", "numpy"):
-            raise ValueError(f"engine must be 'numba' or 'numpy', not {engine!r}")
+        if engine not in ENGINES:
+            raise ValueError(f"engine must be one of {', '.join(ENGINES)}, not {engine!r}")
         self.width, self.height = int(width), int(height)
         self.framebuffer = Framebuffer(width, height, color=color, depth=depth,
                                        depth_bits=depth_bits, alpha=alpha,
@@ -1619,12 +1631,12 @@ class Context(ArbFragmentProgramMixin):
             raise GLError(gl.INVALID_OPERATION,
                           "ExecuteProgramNV: the program writes a tracked register")
         v0 = np.asarray(params, np.float64).reshape(4)
-        self.params[:] = prog.execute(self.params, v0, engine=self.engine)
+        self.params[:] = prog.execute(self.params, v0, engine=self._staged_engine)
 
     def _run_program(self, prog, inputs: dict, outputs) -> dict:
         """gpuemu.vp: attributes by number, c[] as (96, 4) float32; only ``outputs`` are
         computed (dead-code elimination in the program)."""
-        return prog.run(inputs, self.params, engine=self.engine, outputs=outputs,
+        return prog.run(inputs, self.params, engine=self._staged_engine, outputs=outputs,
                         modelview=self.matrices.modelview.top,
                         projection=self.matrices.projection.top)
 
@@ -2283,18 +2295,18 @@ class Context(ArbFragmentProgramMixin):
                 if self.texgen[u].enabled[c]):
             nf = _lighting.transform_normals(
                 m.modelview.top, attribs[A_NORMAL], rescale=gl.RESCALE_NORMAL in self.enables,
-                normalize=gl.NORMALIZE in self.enables, engine=self.engine)
+                normalize=gl.NORMALIZE in self.enables, engine=self._staged_engine)
         if lighting:
             enabled = [i for i in range(_lighting.MAX_LIGHTS) if gl.LIGHT0 + i in self.enables]
             s = _lighting.setup(self._arb_lighting(), enabled, gl.COLOR_MATERIAL in self.enables)
-            out.update(_lighting.light_vertices(eye, nf, attribs[A_COLOR], s, self.engine))
+            out.update(_lighting.light_vertices(eye, nf, attribs[A_COLOR], s, self._staged_engine))
         for u in range(MAX_TEXTURE_UNITS):
             tm = m.texture[u].top
             tc = attribs[A_TEX0 + u]
             if u in gen_units:
                 # generated before the texture matrix (2.10.2, 2.10.4)
                 tc = _texgen.generate(self.texgen[u], tc, attribs[A_POS], eye, nf,
-                                      self.engine)
+                                      self._staged_engine)
             out[f"TEX{u}"] = tc if np.array_equal(tm, np.eye(4, dtype=np.float32)) \
                 else transform_points(tm, tc)
         f = self.fog
@@ -2438,11 +2450,22 @@ class Context(ArbFragmentProgramMixin):
         t2 = time.perf_counter()
         sec["geometry"] = t2 - t1
 
+        if self.engine == "fused":
+            why = self._fused_fallback(poly_batches, two_side, shader)
+            if not why:
+                try:
+                    self._draw_fused(st, t2, tris, prim, front, xw, yw, zw, inv_w, vattrs,
+                                     used_tex, shader, vp_mode, need_fog, cols)
+                    return
+                except _fused.Unsupported as exc:
+                    why = str(exc)
+            st.fallback = why
+        st.engine = self._staged_engine
         # With a guard band the primitives reach past the viewport: rasterize only inside it
         # (exact clipping ends on the viewport's border, where no pixel centre lies).
         vx, vy, vw, vh = self.viewport
         r = raster.rasterize(xw[tris], yw[tris], self.width, self.height,
-                             subpixel_bits=self.subpixel_bits, engine=self.engine,
+                             subpixel_bits=self.subpixel_bits, engine=self._staged_engine,
                              bounds=(vx, vy, vx + vw, vy + vh))
         if gl.POLYGON_STIPPLE in self.enables and len(r):
             # §3.5.2: a fragment is produced iff the stipple bit (x mod 32, y mod 32) is 1.
@@ -2460,20 +2483,20 @@ class Context(ArbFragmentProgramMixin):
         tri_inv_w = inv_w[tris]
         frag_prim = prim[r.tri]
         ff = front[frag_prim]
-        pw = raster.perspective_weights(r.bary, r.tri, tri_inv_w, self.engine)
+        pw = raster.perspective_weights(r.bary, r.tri, tri_inv_w, self._staged_engine)
         # The attributes read from the vertex rows through ``tris`` (raster.interpolate_vertices):
         # bit for bit the interpolation of per-triangle (T, 3, 4) copies, without the copies.
         # Two-sided colors are chosen per triangle, so they keep per-triangle copies.
         order = list(cols) + (["FOGC"] if need_fog else []) + [f"TEX{u}" for u in used_tex]
         fused = order[len(cols):] if two_side else order
         done = dict(zip(fused, raster.interpolate_vertices(
-            pw, r.tri, tris, [vattrs[k] for k in fused], self.engine)))
+            pw, r.tri, tris, [vattrs[k] for k in fused], self._staged_engine)))
         if two_side:
             back = ~front[prim]
             for k in cols:
                 vals = np.where(back[:, None, None], vattrs["BFC" + k[3]][tris],
                                 vattrs[k][tris])
-                done[k] = raster.interpolate_weighted(pw, r.tri, vals, self.engine)
+                done[k] = raster.interpolate_weighted(pw, r.tri, vals, self._staged_engine)
         attrs = {k: done[k] for k in order}
         lod = {}
         tex_at: dict[int, np.ndarray] = {}
@@ -2522,6 +2545,140 @@ class Context(ArbFragmentProgramMixin):
 
         self._fragment_stage(st, frags, shader, bound, vp_mode, early_keep, t4,
                              depth_offset=depth_offset)
+
+    # ---------------------------------------------------------------- the fused engine
+    def _fused_fallback(self, poly_batches, two_side, shader) -> str:
+        """Why the fused engine cannot run this (triangle) draw, or ""."""
+        if self.capture_fragments:
+            return "the fragments are captured (capture_fragments)"
+        if poly_batches:
+            return "PolygonMode POINT / LINE"
+        if two_side:
+            return "two-sided colors"
+        if self._early_depth_applies(shader):
+            return "early depth test"
+        if shader is not None and not callable(getattr(shader, "fused_stage", None)):
+            return f"the fragment configuration {type(shader).__name__} has no fused_stage"
+        return ""
+
+    def _fused_stage(self, shader, bound, vp_mode):
+        if shader is not None:
+            stage = shader.fused_stage(bound)
+            if stage is None:
+                raise _fused.Unsupported(f"{type(shader).__name__}.fused_stage declined "
+                                        "this state")
+            return stage
+        from .pipeline.texenv import _base_name, _env_base, _usable
+        used = []
+        for u, unit in enumerate(self.tex_units):
+            tex = bound.get(u)
+            if unit.active_target() is None or not _usable(tex):
+                continue
+            if unit.mode == gl.NONE or _env_base(_base_name(tex.base_format)) == "NONE":
+                continue
+            used.append(u)
+        csum = self.color_sum or (gl.LIGHTING in self.enables and not vp_mode) or vp_mode
+        return _fused.conventional_stage(used, self.fog, csum)
+
+    def _draw_fused(self, st, t2, tris, prim, front, xw, yw, zw, inv_w, vattrs, used_tex,
+                    shader, vp_mode, need_fog, cols) -> None:
+        """Rasterize, shade and blend the (clipped, culled) triangles with one generated
+        routine (:mod:`gpuemu.pipeline.fused`); same framebuffer bits as the staged path."""
+        from .pipeline import fragment_ops as fo
+        from .pipeline.framebuffer import UNORM8_TO_FLOAT, quantize_unorm8
+
+        sec = st.seconds
+        fb = self.framebuffer
+        bound = self._bound_textures()
+        stage = self._fused_stage(shader, bound, vp_mode)
+        lane = stage.lane
+        for name in lane.inputs:
+            if name == "front" or name in _fused.FRAGMENT_INPUTS:
+                continue
+            if not name.startswith("a_"):
+                raise _fused.Unsupported(f"fragment stage input {name!r}")
+        reads: dict = {}
+        for name in lane.inputs:
+            if name.startswith("a_"):
+                attr, comp = name[2:].rsplit("_", 1)
+                if attr not in vattrs:
+                    raise _fused.Unsupported(f"the fragment stage reads {attr}, which this "
+                                            "draw does not interpolate")
+                reads.setdefault(attr, set()).add(int(comp))
+        reads = {k: tuple(sorted(v)) for k, v in reads.items()}
+        self.ops.validate()
+        key = fo.state_key(fb, self.ops)
+        ops = fo.ops_lane(key, "o_")
+        depth_tested = key[1] is not None
+        staged_need_z = fb.depth is not None and (self.ops.depth.enabled or shader is not None)
+        need_z = staged_need_z and ("frag_z" in lane.inputs or depth_tested)
+        offset = need_z and self.polygon_offset.fill
+        in_shader = offset and shader is not None and \
+            getattr(shader, "writes_depth", True) is not False
+        at = self.ops.alpha_test
+        alpha_on = at.enabled and fb.format != "float_nv"
+        aref = None
+        if alpha_on:
+            if fb.format == "rgba8":
+                aref = quantize_unorm8(np.float32(at.ref))
+            else:
+                aref = np.float32(min(max(float(at.ref), 0.0), 1.0))
+        sc = self.ops.scissor
+        scissor = sc.box if (sc.enabled and sc.box is not None) else None
+        stipple = self.polygon_stipple if gl.POLYGON_STIPPLE in self.enables else None
+        plan = _fused.DrawPlan(
+            stage, key, fb.format, fb.depth_bits, reads, need_z, bool(in_shader),
+            bool(offset and not in_shader), stipple is not None, scissor is not None,
+            (at.func,) if alpha_on else None,
+            tuple(c for c in range(4) if f"fs{c}" in ops.inputs))
+        poff = self._polygon_offset(xw, yw, zw, tris) if offset else None
+        vx, vy, vw, vh = self.viewport
+        ts = raster.setup_triangles(xw[tris], yw[tris], self.width, self.height,
+                                    self.subpixel_bits, (vx, vy, vx + vw, vy + vh))
+        cc = np.asarray([min(max(float(v), 0.0), 1.0) for v in self.ops.blend.color],
+                        np.float32)
+        stn = self.ops.stencil
+        if key[5] is not None:
+            smax = fb.stencil_max
+            sp = np.asarray([min(max(int(stn.ref), 0), smax), int(stn.value_mask) & smax,
+                             int(stn.writemask) & smax, smax], np.int64)
+            sbuf = fb.stencil.reshape(-1)
+        else:
+            sp = np.zeros(4, np.int64)
+            sbuf = np.zeros(1, np.uint8)
+        ops_values = {"o_cbuf": fb.color.reshape(-1, 4),
+                      "o_dbuf": fb.depth.reshape(-1) if depth_tested else np.zeros(1, np.uint32),
+                      "o_cc": cc, "o_lut": UNORM8_TO_FLOAT, "o_sbuf": sbuf, "o_sp": sp}
+        t3 = time.perf_counter()
+        sec["raster"] = t3 - t2
+        cnt = _fused.draw_triangles(plan, ops, fb, ts, tris, inv_w, zw, vattrs, poff, stipple,
+                                    scissor, aref, ops_values, front[prim])
+        sec["fused"] = time.perf_counter() - t3
+        st.engine = "fused"
+        st.fragments = cnt["fragments"]
+        fc = fo.FragmentCounters(fragments_in=cnt["fragments"],
+                                 killed_shader=cnt["killed_shader"],
+                                 killed_scissor=cnt["killed_scissor"],
+                                 killed_alpha=cnt["killed_alpha"],
+                                 killed_stencil=cnt["killed_stencil"],
+                                 killed_depth=cnt["killed_depth"], passed=cnt["passed"],
+                                 depth_writes=cnt["depth_writes"],
+                                 stencil_writes=cnt["stencil_writes"])
+        if any(key[4]):
+            fc.color_writes = fc.passed
+            fc.blended = fc.passed if (key[3] is not None or key[6] is not None) else 0
+        st.counters = fc.as_dict()
+        st.counters["early_depth_killed"] = 0
+        st.counters["shaded"] = cnt["fragments"]
+        st.killed = int(fc.fragments_in - fc.passed)
+        st.blended = int(fc.blended)
+        st.written = int(fc.color_writes)
+        self._finish_draw(st)
+
+    @property
+    def _staged_engine(self) -> str:
+        """The stage-at-a-time engine: the context's own, or Numba's behind the fused one."""
+        return "numba" if self.engine == "fused" else self.engine
 
     # ---------------------------------------------------------------- polygon modes
     def _max_depth_slope(self, xw, yw, zw, tris) -> np.ndarray:
@@ -2803,7 +2960,7 @@ class Context(ArbFragmentProgramMixin):
         width = self._point_widths(vs["out"], rows, eye)
         t_geo = time.perf_counter()
         pf = rasterize_points(xw, yw, width, (self.width, self.height),
-                              subpixel_bits=self.subpixel_bits, engine=self.engine)
+                              subpixel_bits=self.subpixel_bits, engine=self._staged_engine)
         st.seconds["geometry"] = t_geo - t_start
         st.seconds["raster"] = time.perf_counter() - t_geo
         sel = rows[pf.point]
@@ -2858,7 +3015,7 @@ class Context(ArbFragmentProgramMixin):
         width = int(max(1.0, np.floor(min(self.line_width, self.MAX_LINE_WIDTH) + 0.5)))
         t_geo = time.perf_counter()
         lf = rasterize_lines(xw, yw, width, subpixel_bits=self.subpixel_bits,
-                             engine=self.engine)
+                             engine=self._staged_engine)
         st.seconds["geometry"] = t_geo - t_start
         st.seconds["raster"] = time.perf_counter() - t_geo
         live = (lf.x >= 0) & (lf.x < self.width) & (lf.y >= 0) & (lf.y < self.height)
@@ -2873,13 +3030,13 @@ class Context(ArbFragmentProgramMixin):
         bary[:, 1] = t
         iw = np.ones((ks.shape[0], 3), np.float64)
         iw[:, :2] = inv_w
-        pw = raster.perspective_weights(bary, sg, iw, self.engine)
+        pw = raster.perspective_weights(bary, sg, iw, self._staged_engine)
         attrs = {}
         for i, k in enumerate(names):
             vals = np.zeros((ks.shape[0], 3, 4), np.float32)
             vals[:, 0] = ra[:, 4 + 4 * i:8 + 4 * i]
             vals[:, 1] = rb[:, 4 + 4 * i:8 + 4 * i]
-            attrs[k] = raster.interpolate_weighted(pw, sg, vals, self.engine)
+            attrs[k] = raster.interpolate_weighted(pw, sg, vals, self._staged_engine)
         z3 = np.zeros((ks.shape[0], 3), np.float32)
         z3[:, :2] = zw
         z = raster.interpolate_depth(bary, sg, z3)
@@ -2950,7 +3107,7 @@ class Context(ArbFragmentProgramMixin):
         if self.capture_fragments:
             self.last_fragments = (frags, np.asarray(rgba, np.float32), keep)
         cnt = apply_fragment_ops(self.framebuffer, frags, np.asarray(rgba, np.float32),
-                                 self.ops, keep=keep, backend=self.engine,
+                                 self.ops, keep=keep, backend=self._staged_engine,
                                  depth_offset=depth_offset)
         sec["ops"] = time.perf_counter() - t5
         st.counters = cnt.as_dict()
@@ -2975,6 +3132,8 @@ class Context(ArbFragmentProgramMixin):
         return 1.0 / fb.depth_max if fb.depth is not None else 2.0 ** -24
 
     def _finish_draw(self, st: DrawStats) -> None:
+        if not st.engine:
+            st.engine = self._staged_engine
         q = self._active_query
         if q is not None:
             # Samples passed: fragments that passed the depth test (and every test before it,
@@ -3038,7 +3197,7 @@ class Context(ArbFragmentProgramMixin):
         if img is None or img.null:
             return None
         size = (img.width, img.height, img.depth)
-        lam = raster.texture_lod(r, tri_inv_w, tv, size, int(tex.dims), self.engine)
+        lam = raster.texture_lod(r, tri_inv_w, tv, size, int(tex.dims), self._staged_engine)
         b = float(tex.lod_bias)
         m = Context.MAX_TEXTURE_LOD_BIAS
         bias = np.float32(min(max(b, -m), m))

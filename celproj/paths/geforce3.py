@@ -8,6 +8,7 @@ combiners (``cellproj_geforce3.rc``, 9-bit arithmetic) pass its RGBA to blending
 from __future__ import annotations
 
 from gpuemu import gl, programs, rc, ts
+from gpuemu.pipeline.nv_stage import NvFragmentStage
 from gpuemu.ts.mintex import min_texture_data
 
 from . import TableResources, table_texels
@@ -16,8 +17,10 @@ from .common import upload_3d
 __all__ = ["PATH", "NvCellShader"]
 
 
-class NvCellShader:
-    """The texture shader and the register combiners chained as one fragment stage.
+class NvCellShader(NvFragmentStage):
+    """The texture shader and the register combiners chained as one fragment stage
+    (:class:`gpuemu.pipeline.nv_stage.NvFragmentStage`: the staged kernels in ``shade``, one
+    lane of both in ``fused_stage`` for the fused engine).
 
     ``texture_units`` and ``attributes_read`` tell the context which texture coordinates and
     colours to interpolate.
@@ -26,22 +29,8 @@ class NvCellShader:
     texture_units = (0, 1, 2, 3)
 
     def __init__(self, shader, combiners, precision="hardware", engine="numba"):
-        self.ts = shader
-        self.rc = combiners
-        self.precision = precision
-        self.engine = engine
-        # The interpolated colours the combiners read (the texture shader reads none, and no
-        # fog register is passed): the context interpolates nothing else for this stage.
-        regs = combiners.registers_read
-        self.attributes_read = frozenset(k for r, k in (("col0", "COL0"), ("col1", "COL1"))
-                                         if r in regs)
-
-    def shade(self, frags, bound):
-        texs = {0: bound.get_target(0, gl.TEXTURE_3D), 3: bound.get_target(3, gl.TEXTURE_3D)}
-        res = self.ts.shade(frags, texs, engine=self.engine, outputs=(3,))
-        rgba, _ = self.rc.shade(frags, tex=res.rgba, precision=self.precision,
-                                engine=self.engine)
-        return rgba, res.keep
+        super().__init__(shader, combiners, precision, engine, outputs=(3,))
+        self.texture_units = NvCellShader.texture_units
 
 
 class GeForce3Path:

@@ -26,6 +26,8 @@ from .._kernel_cache import jit, run_lanes
 __all__ = [
     "DEFAULT_SUBPIXEL_BITS",
     "RasterResult",
+    "TriangleSetup",
+    "setup_triangles",
     "snap",
     "rasterize",
     "interpolate",
@@ -221,6 +223,64 @@ def _raster_numpy(X, Y, ex, ey, bias, area, i0, i1, j0, j1, one, half):
     return (i[inside].astype(np.int32), j[inside].astype(np.int32), t.astype(np.int32), bary)
 
 
+@dataclass
+class TriangleSetup:
+    """The integer setup of a batch of triangles that both rasterizers (the staged one here
+    and the fused engine's, :mod:`gpuemu.pipeline.fused`) walk: snapped vertices, edge
+    functions with the top-left bias, twice the area, candidate pixel ranges.
+
+    Attributes
+    ----------
+    X, Y : int64 (T, 3)
+        Window coordinates on the grid of ``subpixel_bits`` fraction bits.
+    ex, ey, bias : int64 (T, 3)
+        Edge k (opposite vertex k, oriented counter-clockwise): E_k(P) = ex_k (Py - Ay_k) -
+        ey_k (Px - Ax_k) with A_k its start vertex; a pixel centre is inside iff
+        E_k + bias_k > 0 for all k (FAITHFULNESS 75).
+    area : int64 (T,)
+        Twice the triangle's area on the grid (>= 0; 0 for a degenerate triangle).
+    i0, i1, j0, j1 : int64 (T,)
+        Candidate pixels i0 <= x <= i1, j0 <= y <= j1 (inside ``bounds``).
+    one, half : int
+        1 and 1/2 pixel on the grid.
+    """
+
+    X: np.ndarray
+    Y: np.ndarray
+    ex: np.ndarray
+    ey: np.ndarray
+    bias: np.ndarray
+    area: np.ndarray
+    i0: np.ndarray
+    i1: np.ndarray
+    j0: np.ndarray
+    j1: np.ndarray
+    one: int
+    half: int
+
+    def args(self) -> tuple:
+        return (self.X, self.Y, self.ex, self.ey, self.bias, self.area, self.i0, self.i1,
+                self.j0, self.j1, self.one, self.half)
+
+
+def setup_triangles(xw: np.ndarray, yw: np.ndarray, width: int, height: int,
+                    subpixel_bits: int = DEFAULT_SUBPIXEL_BITS,
+                    bounds: tuple[int, int, int, int] | None = None) -> TriangleSetup:
+    """The :class:`TriangleSetup` of triangles with window coordinates ``xw``, ``yw`` (T, 3)
+    (see :func:`rasterize` for the parameters)."""
+    one = 1 << subpixel_bits
+    half = one >> 1
+    X = np.ascontiguousarray(snap(xw, subpixel_bits))
+    Y = np.ascontiguousarray(snap(yw, subpixel_bits))
+    area, ex, ey, bias = _setup(X, Y, one)
+    b = (0, 0, int(width), int(height)) if bounds is None else bounds
+    b = (max(int(b[0]), 0), max(int(b[1]), 0), min(int(b[2]), int(width)),
+         min(int(b[3]), int(height)))
+    i0, i1, j0, j1 = _bbox(X, Y, b, half, one, subpixel_bits)
+    return TriangleSetup(X, Y, np.ascontiguousarray(ex), np.ascontiguousarray(ey),
+                         np.ascontiguousarray(bias), area, i0, i1, j0, j1, one, half)
+
+
 def rasterize(xw: np.ndarray, yw: np.ndarray, width: int, height: int, *,
               subpixel_bits: int = DEFAULT_SUBPIXEL_BITS, engine: str = "numba",
               bounds: tuple[int, int, int, int] | None = None) -> RasterResult:
@@ -250,17 +310,8 @@ def rasterize(xw: np.ndarray, yw: np.ndarray, width: int, height: int, *,
     yw = np.asarray(yw)
     if xw.ndim != 2 or xw.shape[1:] != (3,) or yw.shape != xw.shape:
         raise ValueError(f"xw and yw must both have shape (T, 3), got {xw.shape} and {yw.shape}")
-    one = 1 << subpixel_bits
-    half = one >> 1
-    X = np.ascontiguousarray(snap(xw, subpixel_bits))
-    Y = np.ascontiguousarray(snap(yw, subpixel_bits))
-    area, ex, ey, bias = _setup(X, Y, one)
-    b = (0, 0, int(width), int(height)) if bounds is None else bounds
-    b = (max(int(b[0]), 0), max(int(b[1]), 0), min(int(b[2]), int(width)),
-         min(int(b[3]), int(height)))
-    i0, i1, j0, j1 = _bbox(X, Y, b, half, one, subpixel_bits)
-    args = (X, Y, np.ascontiguousarray(ex), np.ascontiguousarray(ey),
-            np.ascontiguousarray(bias), area, i0, i1, j0, j1, one, half)
+    ts = setup_triangles(xw, yw, width, height, subpixel_bits, bounds)
+    X, Y, ex, ey, bias, area, i0, i1, j0, j1, one, half = args = ts.args()
     if engine == "numba":
         ox, oy, otri, obary = _raster_numba(*args)
     elif engine == "numpy":
@@ -496,7 +547,10 @@ def interpolate_depth(bary: np.ndarray, tri: np.ndarray, zw: np.ndarray) -> np.n
     -------
     float32 (N,), clamped to [0, 1] (the depth range is inside [0, 1]; rounding cannot leave it)
     """
-    z = np.einsum("nk,nk->n", bary, zw[tri].astype(np.float64))
+    # Summed left to right, as every other interpolation here (np.einsum's order depends on
+    # the array length and the SIMD width, so a compiled per-fragment loop could not match it).
+    zt = zw[tri].astype(np.float64)
+    z = (bary[:, 0] * zt[:, 0] + bary[:, 1] * zt[:, 1]) + bary[:, 2] * zt[:, 2]
     return np.clip(z, 0.0, 1.0).astype(np.float32)
 
 

@@ -18,9 +18,12 @@ base format's component order (A / L / L,A / I / R,G,B / R,G,B,A), and optionall
 """
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from .. import gl
+from .._kernel_cache import jit
 from .fragments import Fragments
 from .state import FogState, TexUnitState
 
@@ -369,6 +372,38 @@ def exp_f32(x: np.ndarray) -> np.ndarray:
     res = np.where(x < -104.0, np.float32(0.0), res)
     res = np.where(x > 88.72283905206835, np.float32(np.inf), res)
     return np.where(np.isnan(x), np.float32(np.nan), res).astype(np.float32)
+
+
+_INV_FACT_T = tuple(_INV_FACT)
+
+
+@jit(fastmath=False, nogil=True)
+def clamp01_s(v):
+    """The scalar twin of ``_clamp01`` (fused kernels): NaN -> 0, else clamp to [0, 1]."""
+    if v > _F0:
+        return min(v, _F1)
+    return _F0
+
+
+@jit(fastmath=False, nogil=True)
+def exp_f32_s(x):
+    """The scalar twin of :func:`exp_f32` (fused kernels): the same float64 operations.
+
+    2^n is ``ldexp(1, n)``, the same number as :func:`exp_f32`'s exponent bits for the n that
+    occur (|n| <= 150)."""
+    xd = np.float64(x)
+    if xd != xd:
+        return np.float32(np.nan)
+    if xd < -104.0:
+        return np.float32(0.0)
+    if xd > 88.72283905206835:
+        return np.float32(np.inf)
+    n = np.floor(xd * _INV_LN2 + 0.5)
+    r = (xd - n * _LN2_HI) - n * _LN2_LO
+    poly = _INV_FACT_T[12]
+    for k in range(11, -1, -1):
+        poly = poly * r + _INV_FACT_T[k]
+    return np.float32(poly * math.ldexp(1.0, int(n)))
 
 
 def fog_factor(c: np.ndarray, fog: FogState) -> np.ndarray:
