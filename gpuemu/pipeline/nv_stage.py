@@ -89,19 +89,30 @@ class NvFragmentStage:
         from ..ts.plan import build_plan, params_array
         from .fused import FusedStage
 
+        from ..texture.codegen import sampler_key, texel_storage
+
         texs = self.textures(bound)
         program = self.ts.program
         plans = build_plan(program, analyse(program, texs), self.outputs)
-        ts = ts_lane(plans, "ts_")
         values = {"ts_params": params_array(program),
                   "ts_lo": np.float32(min(self.ts.depth_range)),
                   "ts_hi": np.float32(max(self.ts.depth_range))}
+        samplers = {}
         for p in plans:
             if p.fetch:
                 pk = texs[p.unit].packed()
                 u = p.unit
-                values.update({f"ts_tx{u}": pk.texels, f"ts_lv{u}": pk.levels,
-                               f"ts_ip{u}": pk.iparams, f"ts_fp{u}": pk.fparams})
+                texels, storage = texel_storage(pk.texels)
+                # no lambda reaches a plugged configuration's lookups (as in shade)
+                key = sampler_key(pk, storage, lod_constant=True)
+                if key is not None:
+                    samplers[u] = key
+                    values.update({f"ts_s{u}_tx": texels, f"ts_s{u}_lv": pk.levels,
+                                   f"ts_s{u}_fp": pk.fparams})
+                else:
+                    values.update({f"ts_tx{u}": pk.texels, f"ts_lv{u}": pk.levels,
+                                   f"ts_ip{u}": pk.iparams, f"ts_fp{u}": pk.fparams})
+        ts = ts_lane(plans, "ts_", samplers)
         hardware = self.precision == "hardware"
         supplied = {"col0", "col1"} | {f"tex{u}" for u in self.outputs}
         read = _registers_read(self.rc.program)

@@ -33,10 +33,10 @@ NCOMP = {"ALPHA": 1, "LUMINANCE": 1, "INTENSITY": 1, "LUMINANCE_ALPHA": 2, "RGB"
          "HILO": 2, "DSDT": 2, "DSDT_MAG": 3, "DSDT_MAG_INTENSITY": 4}
 
 
-def _convert(buf: str, base: str) -> tuple[list, list | None]:
-    """Source expressions of the shader and RGBA results from the fetched texel ``buf``
-    (Table 3.E / 3.D)."""
-    b = [f"{buf}[{k}]" for k in range(NCOMP[base])]
+def _convert(buf, base: str) -> tuple[list, list | None]:
+    """Source expressions of the shader and RGBA results from the fetched texel (Table 3.E /
+    3.D); ``buf(k)`` is the expression of its component k."""
+    b = [buf(k) for k in range(NCOMP[base])]
     if base == "ALPHA":
         sh = ["F1", "F1", "F1", b[0]]
     elif base == "LUMINANCE":
@@ -67,7 +67,7 @@ def kernel_arguments(units: int) -> list:
     return args
 
 
-def lane_code(plans, prefix: str = "") -> LaneCode:
+def lane_code(plans, prefix: str = "", samplers: dict | None = None) -> LaneCode:
     """One fragment's texture-shader code for ``plans`` (:class:`~gpuemu.pipeline.lanes.LaneCode`).
 
     Locals (all names start with ``prefix``): inputs ``tc{u}_{k}`` (float32, the unit's
@@ -79,14 +79,25 @@ def lane_code(plans, prefix: str = "") -> LaneCode:
     (the replaced depth, with a DOT_PRODUCT_DEPTH_REPLACE stage). Data arguments:
     ``params``, ``lo``, ``hi`` and, per fetching unit, the four arrays of ``tex.packed()``
     (``tx{u}``, ``lv{u}``, ``ip{u}``, ``fp{u}``).
+
+    ``samplers`` (unit -> :class:`gpuemu.texture.codegen.SamplerKey`): units whose lookup is
+    printed for its static sampler state instead of calling the generic
+    :func:`gpuemu.texture.kernels.sample` (the same bits); such a unit's data arguments are
+    ``s{u}_tx`` (texels in the key's storage), ``s{u}_lv``, ``s{u}_fp``.
     """
+    from ..texture import codegen as tcg
+    samplers = samplers or {}
     P = prefix
     fetch_units = [p.unit for p in plans if p.fetch]
     lane = LaneCode(key=("ts", tuple(plans)))
     lane.args = [f"{P}params", f"{P}lo", f"{P}hi"]
     for u in fetch_units:
+        if u in samplers:
+            continue
         lane.args += [f"{P}tx{u}", f"{P}lv{u}", f"{P}ip{u}", f"{P}fp{u}"]
         lane.setup.append(f"{P}b{u} = np.empty(4, np.float32)")
+    if samplers:
+        lane.key = lane.key + (tuple(sorted(samplers.items())),)
     body = lane.body
     emit = body.append
     kills = any(p.operation in ("CULL_FRAGMENT", "DOT_PRODUCT_DEPTH_REPLACE") for p in plans)
@@ -192,9 +203,18 @@ def lane_code(plans, prefix: str = "") -> LaneCode:
             lane.inputs[lod] = f"lod{u}"
         else:
             lod = "FNAN"
-        emit(f"sample({P}tx{u}, {P}lv{u}, {P}ip{u}, {P}fp{u}, {cs[0]}, {cs[1]}, {cs[2]}, {lod}, "
-             f"{P}b{u})")
-        sh, rg = _convert(f"{P}b{u}", p.base)
+        if u in samplers:
+            key = samplers[u]
+            outs = [f"{P}b{u}_{k}" for k in range(key.ncomp)]
+            setup, look, args = tcg.lookup_lane(key, f"{P}s{u}_", cs[0], cs[1], cs[2], lod, outs)
+            lane.setup += setup
+            lane.args += args
+            body += look
+            sh, rg = _convert(lambda k, u=u: f"{P}b{u}_{k}", p.base)
+        else:
+            emit(f"sample({P}tx{u}, {P}lv{u}, {P}ip{u}, {P}fp{u}, {cs[0]}, {cs[1]}, {cs[2]}, "
+                 f"{lod}, {P}b{u})")
+            sh, rg = _convert(lambda k, u=u: f"{P}b{u}[{k}]", p.base)
         for k in range(4):
             emit(f"{P}sh{u}_{k} = {sh[k]}")
             lane.outputs[f"{P}sh{u}_{k}"] = f"shader{u}[{k}]"
@@ -207,6 +227,8 @@ def lane_code(plans, prefix: str = "") -> LaneCode:
             out_rgba(u, rg)
     lane.env = dict(_OPS, np=np, F0=ops.F0, F1=ops.F1, FNAN=np.float32(np.nan),
                     sample=_sampler())
+    if samplers:
+        lane.env.update(tcg.ENV)
     return lane
 
 
