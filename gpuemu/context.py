@@ -1996,17 +1996,41 @@ class Context(ArbFragmentProgramMixin):
 
     def active_fragment_shader(self):
         """The configuration the next draw uses, or None for conventional texenv."""
+        return self._fragment_config()[1]
+
+    def _fragment_config(self):
+        """(caps, configuration) of the next draw: the caps that selected a registered
+        configuration, None for the unconditional one, an ARB fragment program or texenv."""
         if self._fragment_shader is not None:
-            return self._fragment_shader
+            return None, self._fragment_shader
         arb = self._arb_fragment_configuration()       # FRAGMENT_PROGRAM_ARB wins (ARBfp 3.11)
         if arb is not None:
-            return arb
-        best = None
+            return None, arb
+        best = (None, None)
         for caps, obj in self._fragment_configs:
             if all(c in self.enables for c in caps):
-                if best is None or len(caps) > len(best[0]):
+                if best[0] is None or len(caps) > len(best[0]):
                     best = (caps, obj)
-        return None if best is None else best[1]
+        return best
+
+    def _keeps_color_sum_and_fog(self, shader) -> bool:
+        """Whether color sum and fog still follow the plugged configuration ``shader``.
+
+        The combiners (RC 3.8.12) and ARB fragment programs (ARBfp 3.11) replace them; an
+        ATI fragment shader replaces only texture application and texenv (ATI_text_fragment_
+        shader 3.10: "subsequent processing is still applied normally, including fog, color
+        sum"; rev 1.0.2: neither did ATI_fragment_shader). So they follow a configuration
+        selected by FRAGMENT_SHADER_ATI (without REGISTER_COMBINERS_NV), or one that says so
+        itself with ``replaces_color_sum_and_fog = False``.
+        """
+        if shader is None:
+            return False
+        own = getattr(shader, "replaces_color_sum_and_fog", None)
+        if own is not None:
+            return not own
+        caps, obj = self._fragment_config()
+        return (obj is shader and caps is not None and gl.FRAGMENT_SHADER_ATI in caps
+                and gl.REGISTER_COMBINERS_NV not in caps)
 
     def _bound_textures(self, lod_for=None) -> BoundTextures:
         active = {}
@@ -2333,6 +2357,9 @@ class Context(ArbFragmentProgramMixin):
         if declared is not None:
             declared = frozenset(declared)
             need_sec, need_fog = "COL1" in declared, "FOGC" in declared
+            if self._keeps_color_sum_and_fog(shader):
+                need_sec = need_sec or vp_mode or self.color_sum or lit
+                need_fog = need_fog or self.fog.enabled
         else:
             need_sec = shader is not None or vp_mode or self.color_sum or lit
             need_fog = shader is not None or self.fog.enabled
@@ -2940,6 +2967,10 @@ class Context(ArbFragmentProgramMixin):
             return
         if shader is not None:
             rgba, keep = shader.shade(frags, bound)
+            if self._keeps_color_sum_and_fog(shader):
+                from .pipeline.texenv import color_sum_and_fog
+                rgba = color_sum_and_fog(frags, np.asarray(rgba, np.float32), self.fog,
+                                         self._color_sum_applies(vp_mode), vp_mode)
         else:
             rgba, keep = self._conventional_shade(frags, bound, vp_mode)
         t5 = time.perf_counter()
@@ -3048,8 +3079,11 @@ class Context(ArbFragmentProgramMixin):
         """Texture environment, color sum and fog (the fragment back end's texenv)."""
         from .pipeline.texenv import texenv_shade
 
-        # 3.9: "If lighting is enabled the color sum stage is always applied"
         rgba = texenv_shade(frags, self.tex_units, bound, self.fog,
-                            self.color_sum or (gl.LIGHTING in self.enables and not vp_mode),
-                            vp_mode=vp_mode)
+                            self._color_sum_applies(vp_mode), vp_mode=vp_mode)
         return rgba, None
+
+    def _color_sum_applies(self, vp_mode: bool) -> bool:
+        # 3.9: "If lighting is enabled the color sum stage is always applied"; in vertex
+        # program mode it always is too (NV_vertex_program, the caller passes vp_mode)
+        return self.color_sum or (gl.LIGHTING in self.enables and not vp_mode)

@@ -59,6 +59,10 @@ class AtiFragmentShader:
     are undefined). Every register write is clamped to [-8, 8].
     """
 
+    #: The shader replaces texture application and texenv only; the context applies color
+    #: sum and fog to its output (ATI_text_fragment_shader 3.10, FAITHFULNESS 61).
+    replaces_color_sum_and_fog = False
+
     def __init__(self, program: ir.Program):
         self.program = program
         self._plan = make_plan(program)
@@ -286,7 +290,8 @@ class AtiFragmentShader:
         Returns
         -------
         rgba : float32 (N, 4)
-            r0; fog and color sum are applied afterwards by the pipeline (FAITHFULNESS 61).
+            r0; the context applies color sum and fog to it afterwards (FAITHFULNESS 61,
+            :func:`gpuemu.pipeline.texenv.color_sum_and_fog`).
         keep : bool (N,)
             All True (the shader has no kill).
         """

@@ -25,7 +25,7 @@ from .fragments import Fragments
 from .state import FogState, TexUnitState
 
 __all__ = ["texenv_shade", "texture_source_color", "apply_texenv", "color_sum", "fog_factor",
-           "apply_fog", "exp_f32", "quantize_unorm", "ConventionalShading"]
+           "apply_fog", "color_sum_and_fog", "exp_f32", "quantize_unorm", "ConventionalShading"]
 
 _F1 = np.float32(1.0)
 _F0 = np.float32(0.0)
@@ -437,13 +437,45 @@ def texenv_shade(frags: Fragments, units: list[TexUnitState], textures: dict, fo
     # Signed results of the last unit (NV_texture_shader) leave texturing clamped to [0, 1]:
     # color sum, fog and the framebuffer take unsigned colors.
     c = _clamp01(apply_texenv(frags, units, textures, primary, decal_undefined, stage_bits))
+    return color_sum_and_fog(frags, c, fog, color_sum_enabled, vp_mode, stage_bits)
+
+
+def color_sum_and_fog(frags: Fragments, color: np.ndarray, fog: FogState,
+                      color_sum_enabled: bool, vp_mode: bool = False,
+                      stage_bits: int | None = None) -> np.ndarray:
+    """The stages after texturing: color sum (section 3.9), then fog (section 3.10).
+
+    Used after conventional texturing and after a fragment shader that replaces only texture
+    application (ATI_fragment_shader: ATI_text_fragment_shader 3.10, "subsequent processing
+    is still applied normally, including fog, color sum").
+
+    Parameters
+    ----------
+    frags : Fragments
+        Uses attrs "COL1" (secondary color; absent reads 0) and "FOGC" (x = fog distance c).
+    color : float32 (N, 4)
+        cpri, the post-texturing primary color.
+    fog : FogState
+    color_sum_enabled, vp_mode : bool
+        Color sum applies when either is true (see :func:`texenv_shade`).
+    stage_bits : int or None
+        Round the color sum's and the fog's result (see :func:`apply_texenv`).
+
+    Returns
+    -------
+    float32 (N, 4)
+        c = clamp01(cpri + csec) on RGB, clamp01(cpri.a) when color sum applies, else cpri;
+        then C = f c + (1 - f) Cf on RGB when fog is enabled.
+    """
+    c = np.asarray(color, np.float32)
     if color_sum_enabled or vp_mode:
         sec = frags.attrs.get("COL1")
         c = color_sum(c, None if sec is None else _clamp01(np.asarray(sec, np.float32)))
         c = quantize_unorm(c, stage_bits)
     if fog.enabled:
         fc = frags.attrs.get("FOGC")
-        dist = np.zeros(n, np.float32) if fc is None else np.asarray(fc, np.float32)[:, 0]
+        dist = (np.zeros(c.shape[0], np.float32) if fc is None
+                else np.asarray(fc, np.float32)[:, 0])
         c = quantize_unorm(apply_fog(c, dist, fog), stage_bits)
     return c
 
