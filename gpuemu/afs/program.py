@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..texture.texture import without_compare
 from . import ir, ops
 from .formatter import format_program
 from .interpreter import run_pass_interpreter
@@ -152,7 +153,9 @@ class AtiFragmentShader:
         if cnd0 not in CND0_MODES:
             raise ValueError(f"cnd0 must be one of {CND0_MODES}, got {cnd0!r}")
         hardware = precision == "hardware"
-        textures = textures or {}
+        # AFS "Interactions with ARB_shadow": the GL behaves as if TEXTURE_COMPARE_MODE_ARB
+        # is NONE while the shader is enabled
+        textures = {k: without_compare(v) for k, v in (textures or {}).items()}
         arrays = {}
         for k, v in (texcoords or {}).items():
             arrays[f"texcoord {k}"] = np.asarray(v, np.float32)
@@ -261,7 +264,7 @@ class AtiFragmentShader:
         """The SampleMap of route ``r``: texture unit ``r.dst`` of ``textures`` sampled at
         ``coords`` (float32 (4, N), s t r used), as both engines do it; float32 (4, N).
         Public for the debugger (gpuemu.debugger.trace)."""
-        tex = textures.get(r.dst)
+        tex = without_compare(textures.get(r.dst))
         if tex is None:
             raise ValueError(f"SampleMap r{r.dst} samples texture unit {r.dst}, but no texture "
                              f"is bound to unit {r.dst}")

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import gl
-from ..texture import to_rgba
+from ..texture import to_rgba, without_compare
 from . import ir, ops
 
 __all__ = ["State", "new_state", "step", "run", "source_components", "sample_rgba",
@@ -33,7 +33,9 @@ def texture_for(textures, unit: int, target: str):
     instruction's) or a dict target -> Texture (keys ``"2D"`` or ``gl.TEXTURE_2D`` ...), the
     per-target bindings of one image unit; the context's ``BoundTextures`` is asked for the
     (unit, target) binding. A missing, other-target or incomplete texture
-    gives None (3.11.6: an incomplete texture samples as (0, 0, 0, 1)).
+    gives None (3.11.6: an incomplete texture samples as (0, 0, 0, 1)). A depth texture
+    comes back with its comparison off ("Interactions with ARB_shadow": in fragment program
+    mode the GL behaves as if TEXTURE_COMPARE_MODE_ARB is NONE).
     """
     enum = TARGET_ENUMS[target]
     if hasattr(textures, "get_target"):
@@ -41,7 +43,7 @@ def texture_for(textures, unit: int, target: str):
         t = textures.get_target(unit, enum)
         if t is None or getattr(t, "target", None) != enum or not t.is_complete():
             return None
-        return t
+        return without_compare(t)
     if not textures:
         return None
     t = textures.get(unit)
@@ -53,7 +55,7 @@ def texture_for(textures, unit: int, target: str):
             return None
     if getattr(t, "target", None) != enum or not t.is_complete():
         return None
-    return t
+    return without_compare(t)
 
 
 def sample_rgba(tex, opcode: str, coord: list, lam, max_bias: float, n: int) -> list:

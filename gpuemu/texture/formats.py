@@ -2,7 +2,7 @@
 
 GL 1.4 section 3.8.1 (tables 3.15, 3.16), NV_texture_shader (HILO, DSDT and signed formats,
 its replacement table 3.15 and additions to table 3.16), ATI_texture_float / ARB_texture_float
-(float formats). Texels are stored as float32 values that are exactly representable at the
+(float formats), GL 1.4 / ARB_depth_texture (DEPTH_COMPONENT formats). Texels are stored as float32 values that are exactly representable at the
 format's precision:
 
 * unsigned normalised, b bits: the float32 nearest to k / (2^b - 1), k in 0 .. 2^b - 1;
@@ -33,13 +33,14 @@ BASE_COMPONENTS: dict[str, tuple[str, ...]] = {
     "DSDT": ("DS", "DT"),
     "DSDT_MAG": ("DS", "DT", "MAG"),
     "DSDT_MAG_INTENSITY": ("DS", "DT", "MAG", "I"),
+    "DEPTH_COMPONENT": ("D",),
 }
 
 #: The "format type" of NV_texture_shader's table 3.15: which client pixel group feeds it.
 FORMAT_TYPE: dict[str, str] = {
     "ALPHA": "RGBA", "LUMINANCE": "RGBA", "LUMINANCE_ALPHA": "RGBA", "INTENSITY": "RGBA",
     "RGB": "RGBA", "RGBA": "RGBA", "HILO": "HILO", "DSDT": "DSDT", "DSDT_MAG": "DSDT_MAG",
-    "DSDT_MAG_INTENSITY": "DSDT_MAG_VIB",
+    "DSDT_MAG_INTENSITY": "DSDT_MAG_VIB", "DEPTH_COMPONENT": "DEPTH",
 }
 
 #: Which element of the expanded client group (R,G,B,A / HI,LO / DS,DT,MAG,VIB) becomes each
@@ -49,7 +50,7 @@ FORMAT_TYPE: dict[str, str] = {
 SELECT: dict[str, tuple[int, ...]] = {
     "ALPHA": (3,), "LUMINANCE": (0,), "LUMINANCE_ALPHA": (0, 3), "INTENSITY": (0,),
     "RGB": (0, 1, 2), "RGBA": (0, 1, 2, 3), "HILO": (0, 1), "DSDT": (0, 1),
-    "DSDT_MAG": (0, 1, 2), "DSDT_MAG_INTENSITY": (0, 1, 2, 3),
+    "DSDT_MAG": (0, 1, 2), "DSDT_MAG_INTENSITY": (0, 1, 2, 3), "DEPTH_COMPONENT": (0,),
 }
 
 
@@ -177,6 +178,12 @@ _TABLE: dict[int, tuple] = {
     gl.INTENSITY_FLOAT16_ATI: _fmt("INTENSITY", "f16", 16),
     gl.LUMINANCE_FLOAT16_ATI: _fmt("LUMINANCE", "f16", 16),
     gl.LUMINANCE_ALPHA_FLOAT16_ATI: _fmt("LUMINANCE_ALPHA", "f16", 16),
+    # GL 1.4 table 3.16 (ARB_depth_texture): unsigned normalised depth. The unsized format
+    # gets 24 bits, the depth precision of the GeForce3/4 depth textures.
+    gl.DEPTH_COMPONENT: _fmt("DEPTH_COMPONENT", "u", 24),
+    gl.DEPTH_COMPONENT16: _fmt("DEPTH_COMPONENT", "u", 16),
+    gl.DEPTH_COMPONENT24: _fmt("DEPTH_COMPONENT", "u", 24),
+    gl.DEPTH_COMPONENT32: _fmt("DEPTH_COMPONENT", "u", 32),
 }
 
 
@@ -197,8 +204,8 @@ def internal_format(internalformat: int) -> InternalFormat:
     ------
     GLError
         INVALID_VALUE for anything else (3.8.1: "Specifying a value for internalformat that
-        is not one of the above values generates the error INVALID_VALUE"). Depth
-        component formats are not emulated and are refused the same way.
+        is not one of the above values generates the error INVALID_VALUE"). Specific
+        compressed formats are not emulated and are refused the same way.
     """
     try:
         base, kinds, bits = _TABLE[int(internalformat)]
@@ -212,7 +219,8 @@ def internal_format(internalformat: int) -> InternalFormat:
 #: Client pixel formats: (pixel group, positions in the expanded group of each element).
 #: Pixel group RGBA expands to (R, G, B, A) with R, G, B = 0 and A = 1 for missing elements
 #: (3.6.4 "final expansion to RGBA"); LUMINANCE copies L to R, G and B (3.6.4 "conversion to
-#: RGB"). HILO and texture-offset groups have no expansion (NV_texture_shader).
+#: RGB"). HILO and texture-offset groups have no expansion (NV_texture_shader), nor has the
+#: DEPTH_COMPONENT group (one depth value per pixel).
 PIXEL_FORMATS: dict[int, tuple[str, tuple[int, ...]]] = {
     gl.RED: ("RGBA", (0,)), gl.GREEN: ("RGBA", (1,)), gl.BLUE: ("RGBA", (2,)),
     gl.ALPHA: ("RGBA", (3,)), gl.RGB: ("RGBA", (0, 1, 2)), gl.RGBA: ("RGBA", (0, 1, 2, 3)),
@@ -220,6 +228,7 @@ PIXEL_FORMATS: dict[int, tuple[str, tuple[int, ...]]] = {
     gl.LUMINANCE: ("RGBA", (-1,)), gl.LUMINANCE_ALPHA: ("RGBA", (-1, 3)),
     gl.HILO_NV: ("HILO", (0, 1)), gl.DSDT_NV: ("DSDT", (0, 1)),
     gl.DSDT_MAG_NV: ("DSDT_MAG", (0, 1, 2)), gl.DSDT_MAG_VIB_NV: ("DSDT_MAG_VIB", (0, 1, 2, 3)),
+    gl.DEPTH_COMPONENT: ("DEPTH", (0,)),
 }
 
 #: Client types: (NumPy dtype, kind of the table 2.6 conversion, bits).
@@ -253,7 +262,8 @@ def pixel_type(type: int) -> tuple[np.dtype, str, int]:
 
 def check_format_match(fmt: InternalFormat, format: int) -> None:
     """NV_texture_shader's INVALID_OPERATION rule: the client format's pixel group must be the
-    internal format's format type (HILO data only into HILO formats and so on)."""
+    internal format's format type (HILO data only into HILO formats and so on). GL 1.4 3.8.1
+    has the same rule for depth: DEPTH_COMPONENT data only into, and only, depth formats."""
     group, _ = pixel_format(format)
     if group != fmt.format_type:
         raise GLError(gl.INVALID_OPERATION,

@@ -8,7 +8,9 @@ for operation in float32, so both give bit-identical results. A kernel calls::
 with the four arrays of :meth:`Texture.packed() <gpuemu.texture.Texture.packed>`, float32
 coordinates (unused ones ignored: 1D reads s, 2D and rectangles s and t, 3D and cube maps
 s, t and r), a float32 lambda (NaN means "no lambda": lambda = 0, as for points) and a
-float32 ``out`` of at least C elements that receives the texel's C components.
+float32 ``out`` of at least C elements that receives the texel's C components. A depth
+texture that compares (GL 1.4 3.8.14) takes r as the reference R: pass it even for 1D
+lookups (``sample_1d`` passes 0).
 
 All functions are compiled with ``fastmath=False``; every constant is float32 so no
 operation is silently promoted to float64.
@@ -24,7 +26,7 @@ import numpy as np
 from .._kernel_cache import jit
 
 from .packed import (
-    FILTER_LINEAR, FILTER_LINEAR_MIPMAP_LINEAR, FILTER_LINEAR_MIPMAP_NEAREST, FILTER_NEAREST,
+    COMPARE_GEQUAL, COMPARE_NONE, IP_COMPARE, FILTER_LINEAR, FILTER_LINEAR_MIPMAP_LINEAR, FILTER_LINEAR_MIPMAP_NEAREST, FILTER_NEAREST,
     FILTER_NEAREST_MIPMAP_NEAREST, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE,
     IP_BORDER, IP_CUBE, IP_DIMS, IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_NLEVELS, IP_Q,
     IP_RECT, IP_WEIGHT_BITS, IP_WRAP_R, IP_WRAP_S, IP_WRAP_T, WRAP_CLAMP,
@@ -87,6 +89,22 @@ def quantise_weight(a, bits):
         return a
     scale = np.float32(1 << bits)
     return np.floor(a * scale + FHALF) / scale
+
+
+@_jit
+def compare_reference(r):
+    """R of 3.8.14: r clamped to [0, 1], NaN taken as 0."""
+    if r > F0:
+        return min(r, F1)
+    return F0
+
+
+@_jit
+def shadow_compare(dt, ref, mode):
+    """3.8.14 for one texel: 1.0 where R <= Dt (LEQUAL) or R >= Dt (GEQUAL), else 0.0."""
+    if mode == COMPARE_GEQUAL:
+        return F1 if ref >= dt else F0
+    return F1 if ref <= dt else F0
 
 
 @_jit
@@ -215,6 +233,10 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
     ws = iparams[IP_WRAP_S]
     wt = iparams[IP_WRAP_T]
     wr = iparams[IP_WRAP_R]
+    # depth comparison (3.8.14): each texel read becomes 1.0 or 0.0 before any weighting;
+    # depth textures are 1D, 2D or rectangles, so r is free to carry the reference
+    cmp = iparams[IP_COMPARE] if dims < 3 else COMPARE_NONE
+    ref = compare_reference(r) if cmp != COMPARE_NONE else F0
     for level_pass in range(nimg):
         img = image + level_pass
         off = levels[img, 0]
@@ -231,6 +253,8 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
             row = texel_row(off, w, h, d, bs, bsy, bsz, i, j, k)
             for c in range(ncomp):
                 tau = texels[row, c] if row >= 0 else fparams[FP_BORDER + c]
+                if cmp != COMPARE_NONE:
+                    tau = shadow_compare(tau, ref, cmp)
                 if level_pass == 0:
                     out[c] = tau
                 else:
@@ -245,6 +269,9 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
                 b = fparams[FP_BORDER + c]
                 t0 = texels[r0, c] if r0 >= 0 else b
                 t1 = texels[r1, c] if r1 >= 0 else b
+                if cmp != COMPARE_NONE:
+                    t0 = shadow_compare(t0, ref, cmp)
+                    t1 = shadow_compare(t1, ref, cmp)
                 tau = wa * t0 + alpha * t1
                 if level_pass == 0:
                     out[c] = tau
@@ -267,6 +294,11 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
                 t10 = texels[r10, c] if r10 >= 0 else b
                 t01 = texels[r01, c] if r01 >= 0 else b
                 t11 = texels[r11, c] if r11 >= 0 else b
+                if cmp != COMPARE_NONE:
+                    t00 = shadow_compare(t00, ref, cmp)
+                    t10 = shadow_compare(t10, ref, cmp)
+                    t01 = shadow_compare(t01, ref, cmp)
+                    t11 = shadow_compare(t11, ref, cmp)
                 tau = ab00 * t00 + ab10 * t10 + ab01 * t01 + ab11 * t11
                 if level_pass == 0:
                     out[c] = tau
@@ -345,5 +377,5 @@ def sample_many(texels, levels, iparams, fparams, coords, lods, out):
 
 
 __all__ = ["sample", "sample_inline", "sample_1d", "sample_2d", "sample_3d", "sample_many",
-           "cube_face",
+           "cube_face", "compare_reference", "shadow_compare",
            "texel_coord", "nearest_index", "linear_axis", "texel_row", "quantise_weight"]

@@ -22,6 +22,13 @@ Layout
 ``fparams`` : float32 (N_FPARAMS,)
     Border values of the C components (``FP_BORDER`` + c), the switch-over point c, lodmin
     and lodmax.
+
+Depth comparison (GL 1.4 3.8.14, ARB_shadow): ``iparams[IP_COMPARE]`` is ``COMPARE_NONE``, or
+``COMPARE_LEQUAL`` / ``COMPARE_GEQUAL`` for a DEPTH_COMPONENT texture whose
+TEXTURE_COMPARE_MODE is COMPARE_R_TO_TEXTURE. Then every texel (border values included) a
+lookup reads is replaced by the result of comparing R = clamp(r, 0, 1) with it, 1.0 or 0.0,
+before the filter weights apply; r is the third coordinate of the lookup (depth textures
+are 1D, 2D or rectangles, whose lookups make no other use of it; 3D lookups never compare).
 """
 
 from __future__ import annotations
@@ -47,7 +54,8 @@ IP_WRAP_T = 10
 IP_WRAP_R = 11
 IP_WEIGHT_BITS = 12  # 0: exact float32 weights; b > 0: weights rounded to b fraction bits
 IP_NCOMP = 13
-N_IPARAMS = 14
+IP_COMPARE = 14    # COMPARE_* code
+N_IPARAMS = 15
 
 # fparams indices
 FP_BORDER = 0      # 4 slots, the first C used
@@ -55,6 +63,13 @@ FP_C = 4           # minification / magnification switch-over point
 FP_MIN_LOD = 5
 FP_MAX_LOD = 6
 N_FPARAMS = 7
+
+# depth comparison codes
+COMPARE_NONE = 0
+COMPARE_LEQUAL = 1   # 1.0 where R <= Dt
+COMPARE_GEQUAL = 2   # 1.0 where R >= Dt
+
+COMPARE_CODES = {gl.LEQUAL: COMPARE_LEQUAL, gl.GEQUAL: COMPARE_GEQUAL}
 
 # filter codes
 FILTER_NEAREST = 0

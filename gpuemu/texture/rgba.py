@@ -9,7 +9,8 @@ from .formats import BASE_COMPONENTS
 CONVENTIONS = ("texenv", "shader", "combiner")
 
 
-def to_rgba(values: np.ndarray, base_format: str, convention: str = "texenv") -> np.ndarray:
+def to_rgba(values: np.ndarray, base_format: str, convention: str = "texenv", *,
+            compared: bool = False) -> np.ndarray:
     """Expand sampled components (N, C) to RGBA (N, 4), float32.
 
     Parameters
@@ -18,7 +19,8 @@ def to_rgba(values: np.ndarray, base_format: str, convention: str = "texenv") ->
         What :meth:`Texture.sample` returned (C components of ``base_format``).
     base_format : str
         ``Texture.base_format``: ALPHA, LUMINANCE, LUMINANCE_ALPHA, INTENSITY, RGB, RGBA,
-        HILO, DSDT, DSDT_MAG or DSDT_MAG_INTENSITY.
+        HILO, DSDT, DSDT_MAG or DSDT_MAG_INTENSITY (a depth texture's is its
+        DEPTH_TEXTURE_MODE base). DEPTH_COMPONENT itself only with ``"combiner"``.
     convention : {"texenv", "shader", "combiner"}
         ``"shader"``: NV_texture_shader table 3.E, the texture unit RGBA result of a
         texture shader stage (FAITHFULNESS 34, 35): ALPHA -> (1,1,1,A); HILO, DSDT,
@@ -30,8 +32,11 @@ def to_rgba(values: np.ndarray, base_format: str, convention: str = "texenv") ->
         INTENSITY").
         ``"combiner"``: NV_register_combiners table 2, the texture registers
         (FAITHFULNESS 52): ALPHA -> (0,0,0,A); HILO/DSDT/DSDT_MAG -> (0,0,0,0);
-        DSDT_MAG_INTENSITY -> (0,0,0,I).
+        DSDT_MAG_INTENSITY -> (0,0,0,I); DEPTH_COMPONENT -> (0,0,0,L), or (L,L,L,L) when
+        the texture compares (``compared``): the combiners ignore DEPTH_TEXTURE_MODE.
         All: L -> (L,L,L,1), LA -> (L,L,L,A), I -> (I,I,I,I), RGB -> (R,G,B,1).
+    compared : bool
+        Whether TEXTURE_COMPARE_MODE is COMPARE_R_TO_TEXTURE (DEPTH_COMPONENT only).
 
     Returns
     -------
@@ -49,7 +54,16 @@ def to_rgba(values: np.ndarray, base_format: str, convention: str = "texenv") ->
     n = v.shape[0]
     out = np.zeros((n, 4), dtype=np.float32)
     one = np.float32(1.0)
-    if base_format == "ALPHA":
+    if base_format == "DEPTH_COMPONENT":
+        if convention != "combiner":
+            raise ValueError("a depth texture is treated as its DEPTH_TEXTURE_MODE base: pass "
+                             "Texture.base_format (LUMINANCE, INTENSITY or ALPHA)")
+        # NV_register_combiners table 2
+        if compared:
+            out[:, :] = v[:, :1]
+        else:
+            out[:, 3] = v[:, 0]
+    elif base_format == "ALPHA":
         if convention == "shader":
             out[:, :3] = one
         out[:, 3] = v[:, 0]

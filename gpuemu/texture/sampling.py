@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 from .packed import (
-    FILTER_LINEAR, FILTER_LINEAR_MIPMAP_LINEAR, FILTER_LINEAR_MIPMAP_NEAREST, FILTER_NEAREST,
+    COMPARE_GEQUAL, COMPARE_NONE, IP_COMPARE, FILTER_LINEAR, FILTER_LINEAR_MIPMAP_LINEAR, FILTER_LINEAR_MIPMAP_NEAREST, FILTER_NEAREST,
     FILTER_NEAREST_MIPMAP_NEAREST, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE,
     IP_BORDER, IP_CUBE, IP_DIMS, IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_NLEVELS, IP_Q,
     IP_RECT, IP_WEIGHT_BITS, IP_WRAP_R, IP_WRAP_S, IP_WRAP_T, WRAP_CLAMP,
@@ -80,8 +80,23 @@ def quantise_weight(a: np.ndarray, bits: int) -> np.ndarray:
     return np.floor(a * scale + FHALF) / scale
 
 
-def _fetch(p: PackedTexture, off, w, h, d, bs, bsy, bsz, i, j, k) -> np.ndarray:
-    """Texels (N, C) at integer (i, j, k) per lane, border values outside the image."""
+def compare_reference(r: np.ndarray) -> np.ndarray:
+    """R of 3.8.14: the r coordinate clamped to [0, 1], NaN taken as 0. float32 (N,)."""
+    r = np.asarray(r, np.float32)
+    return np.where(r > F0, np.minimum(r, F1), F0).astype(np.float32)
+
+
+def shadow_compare(dt: np.ndarray, ref: np.ndarray, mode: int) -> np.ndarray:
+    """3.8.14 per texel: 1.0 where R <= Dt (LEQUAL) or R >= Dt (GEQUAL), else 0.0.
+
+    dt float32 (N, 1), ref float32 (N,), mode a COMPARE_* code other than NONE."""
+    hit = (ref[:, None] >= dt) if mode == COMPARE_GEQUAL else (ref[:, None] <= dt)
+    return np.where(hit, F1, F0)
+
+
+def _fetch(p: PackedTexture, off, w, h, d, bs, bsy, bsz, i, j, k, ref=None) -> np.ndarray:
+    """Texels (N, C) at integer (i, j, k) per lane, border values outside the image; each
+    compared with ``ref`` (float32 (N,)) unless it is None (see :mod:`.packed`)."""
     outside = ((i < -bs) | (i >= w + bs) | (j < -bsy) | (j >= h + bsy)
                | (k < -bsz) | (k >= d + bsz))
     row = off + ((k + bsz) * (h + 2 * bsy) + (j + bsy)) * (w + 2 * bs) + (i + bs)
@@ -91,6 +106,8 @@ def _fetch(p: PackedTexture, off, w, h, d, bs, bsy, bsz, i, j, k) -> np.ndarray:
     if outside.any():
         border = p.fparams[FP_BORDER:FP_BORDER + ncomp]
         vals = np.where(outside[:, None], border[None, :], vals)
+    if ref is not None:
+        vals = shadow_compare(vals, ref, int(p.iparams[IP_COMPARE]))
     return vals
 
 
@@ -104,10 +121,12 @@ def sample_image(p: PackedTexture, image: np.ndarray, linear: bool, s: np.ndarra
     image : int64 (N,)
     linear : bool
     s, t, r : float32 (N,)
+        r: the third coordinate of 3D textures, else the depth comparison's reference.
 
     Returns
     -------
     float32 (N, C)
+        With a depth comparison, the filter weights apply to the compared texels.
     """
     ip = p.iparams
     off = p.levels[image, 0]
@@ -121,6 +140,9 @@ def sample_image(p: PackedTexture, image: np.ndarray, linear: bool, s: np.ndarra
     bsz = bs if dims == 3 else 0
     ws, wt, wr = int(ip[IP_WRAP_S]), int(ip[IP_WRAP_T]), int(ip[IP_WRAP_R])
     zero_i = np.zeros(image.shape[0], dtype=np.int64)
+    # depth textures are 1D, 2D or rectangles: r is free to carry the reference
+    compare = int(ip[IP_COMPARE]) != COMPARE_NONE and dims < 3
+    ref = compare_reference(r) if compare else None
     u = texel_coord(s, w, ws, rect)
     if dims >= 2:
         v = texel_coord(t, h, wt, rect)
@@ -130,7 +152,7 @@ def sample_image(p: PackedTexture, image: np.ndarray, linear: bool, s: np.ndarra
         i = nearest_index(u, w)
         j = nearest_index(v, h) if dims >= 2 else zero_i
         k = nearest_index(x, d) if dims == 3 else zero_i
-        return _fetch(p, off, w, h, d, bs, bsy, bsz, i, j, k)
+        return _fetch(p, off, w, h, d, bs, bsy, bsz, i, j, k, ref)
 
     bits = int(ip[IP_WEIGHT_BITS])
     a0 = u - FHALF
@@ -144,7 +166,7 @@ def sample_image(p: PackedTexture, image: np.ndarray, linear: bool, s: np.ndarra
         i1 = i0 + 1
 
     def tex(i, j, k):
-        return _fetch(p, off, w, h, d, bs, bsy, bsz, i, j, k)
+        return _fetch(p, off, w, h, d, bs, bsy, bsz, i, j, k, ref)
 
     if dims == 1:
         return (F1 - alpha) * tex(i0, zero_i, zero_i) + alpha * tex(i1, zero_i, zero_i)
@@ -291,4 +313,4 @@ def sample(p: PackedTexture, coords: np.ndarray, lod: np.ndarray | None = None) 
 
 
 __all__ = ["sample", "sample_image", "cube_face", "texel_coord", "nearest_index",
-           "quantise_weight"]
+           "quantise_weight", "compare_reference", "shadow_compare"]

@@ -14,9 +14,10 @@ from .formats import (
     internal_format, pixel_format, pixel_type, requantise,
 )
 from .packed import (
-    FILTER_CODES, N_FPARAMS, N_IPARAMS, WRAP_CODES, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD,
-    IP_BASE, IP_BORDER, IP_CUBE, IP_DIMS, IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_NLEVELS,
-    IP_Q, IP_RECT, IP_WEIGHT_BITS, IP_WRAP_R, IP_WRAP_S, IP_WRAP_T, PackedTexture,
+    COMPARE_CODES, COMPARE_NONE, FILTER_CODES, N_FPARAMS, N_IPARAMS, WRAP_CODES, FP_BORDER,
+    FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE, IP_BORDER, IP_COMPARE, IP_CUBE, IP_DIMS,
+    IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_NLEVELS, IP_Q, IP_RECT, IP_WEIGHT_BITS,
+    IP_WRAP_R, IP_WRAP_S, IP_WRAP_T, PackedTexture,
 )
 
 #: Implementation limits (GeForce3/4 class): MAX_TEXTURE_SIZE, MAX_3D_TEXTURE_SIZE,
@@ -34,6 +35,8 @@ _DIMS = {gl.TEXTURE_1D: 1, gl.TEXTURE_2D: 2, gl.TEXTURE_3D: 3, gl.TEXTURE_CUBE_M
          gl.TEXTURE_RECTANGLE_NV: 2}
 _MIPMAP_FILTERS = (gl.NEAREST_MIPMAP_NEAREST, gl.LINEAR_MIPMAP_NEAREST,
                    gl.NEAREST_MIPMAP_LINEAR, gl.LINEAR_MIPMAP_LINEAR)
+#: DEPTH_TEXTURE_MODE values and the base format a depth texture is then treated as (3.8.5).
+_DEPTH_MODES = {gl.LUMINANCE: "LUMINANCE", gl.INTENSITY: "INTENSITY", gl.ALPHA: "ALPHA"}
 
 
 class IncompleteTextureError(ValueError):
@@ -108,6 +111,10 @@ class Texture:
         self.lod_bias = 0.0
         self.priority = 1.0
         self.generate_mipmap = False
+        # GL 1.4 3.8.5 and 3.8.14 (ARB_depth_texture, ARB_shadow)
+        self.depth_texture_mode = gl.LUMINANCE
+        self.compare_mode = gl.NONE
+        self.compare_func = gl.LEQUAL
         self._weight_bits = 0
         self.weight_bits = weight_bits
         self._packed: PackedTexture | None = None
@@ -135,9 +142,28 @@ class Texture:
 
     @property
     def base_format(self) -> str | None:
-        """Base internal format name of the levelbase image (None if there is none)."""
+        """Base internal format name of the levelbase image as texture application sees it
+        (None if there is none): a DEPTH_COMPONENT texture is treated as the LUMINANCE,
+        INTENSITY or ALPHA texture its DEPTH_TEXTURE_MODE names (3.8.5); its one component
+        is Dt, or the comparison's result (3.8.14)."""
         fmt = self.internal_format
-        return fmt.base if fmt is not None else None
+        if fmt is None:
+            return None
+        if fmt.base == "DEPTH_COMPONENT":
+            return _DEPTH_MODES[self.depth_texture_mode]
+        return fmt.base
+
+    @property
+    def is_depth(self) -> bool:
+        """Whether the levelbase image has base internal format DEPTH_COMPONENT."""
+        fmt = self.internal_format
+        return fmt is not None and fmt.base == "DEPTH_COMPONENT"
+
+    @property
+    def compares(self) -> bool:
+        """Whether lookups return the depth comparison of 3.8.14 instead of Dt: a
+        DEPTH_COMPONENT texture with TEXTURE_COMPARE_MODE COMPARE_R_TO_TEXTURE."""
+        return self.is_depth and self.compare_mode == gl.COMPARE_R_TO_TEXTURE
 
     @property
     def ncomp(self) -> int:
@@ -194,6 +220,11 @@ class Texture:
         fmt = internal_format(internalformat)
         pixel_format(format)
         pixel_type(type)
+        if fmt.base == "DEPTH_COMPONENT" and (self.cube or self.dims == 3):
+            # 3.8.1: only 1D and 2D targets (NV_texture_rectangle adds rectangles: its issue
+            # on SGIX_shadow-style shadow mapping)
+            raise GLError(gl.INVALID_OPERATION, f"{command}: depth component textures are "
+                          f"not supported by target {gl.name(target)}")
         check_format_match(fmt, format)
         if border not in (0, 1):
             raise GLError(gl.INVALID_VALUE, f"{command}: border {border} is not 0 or 1")
@@ -340,7 +371,10 @@ class Texture:
         pname: TEXTURE_MIN_FILTER, TEXTURE_MAG_FILTER, TEXTURE_WRAP_S/T/R,
         TEXTURE_BORDER_COLOR (4 values clamped to [0,1]), TEXTURE_BORDER_VALUES_NV
         (unclamped), TEXTURE_BASE_LEVEL, TEXTURE_MAX_LEVEL, TEXTURE_MIN_LOD,
-        TEXTURE_MAX_LOD, TEXTURE_LOD_BIAS, TEXTURE_PRIORITY, GENERATE_MIPMAP.
+        TEXTURE_MAX_LOD, TEXTURE_LOD_BIAS, TEXTURE_PRIORITY, GENERATE_MIPMAP,
+        DEPTH_TEXTURE_MODE (LUMINANCE, INTENSITY, ALPHA), TEXTURE_COMPARE_MODE (NONE,
+        COMPARE_R_TO_TEXTURE), TEXTURE_COMPARE_FUNC (LEQUAL, GEQUAL): table 3.19. The depth
+        parameters are state of every texture; they act only on DEPTH_COMPONENT images.
         """
         def enum_value() -> int:
             v = np.asarray(value).reshape(-1)
@@ -408,6 +442,24 @@ class Texture:
             if v not in (gl.TRUE, gl.FALSE):
                 raise GLError(gl.INVALID_VALUE, f"GENERATE_MIPMAP {v} is not TRUE or FALSE")
             self.generate_mipmap = bool(v)
+        elif pname == gl.DEPTH_TEXTURE_MODE:
+            v = enum_value()
+            if v not in _DEPTH_MODES:
+                raise GLError(gl.INVALID_ENUM, f"DEPTH_TEXTURE_MODE {gl.name(v)} is not "
+                              "LUMINANCE, INTENSITY or ALPHA")
+            self.depth_texture_mode = v
+        elif pname == gl.TEXTURE_COMPARE_MODE:
+            v = enum_value()
+            if v not in (gl.NONE, gl.COMPARE_R_TO_TEXTURE):
+                raise GLError(gl.INVALID_ENUM, f"TEXTURE_COMPARE_MODE {gl.name(v)} is not "
+                              "NONE or COMPARE_R_TO_TEXTURE")
+            self.compare_mode = v
+        elif pname == gl.TEXTURE_COMPARE_FUNC:
+            v = enum_value()
+            if v not in COMPARE_CODES:
+                raise GLError(gl.INVALID_ENUM, f"TEXTURE_COMPARE_FUNC {gl.name(v)} is not "
+                              "LEQUAL or GEQUAL")
+            self.compare_func = v
         else:
             raise GLError(gl.INVALID_ENUM, f"TexParameter: pname {gl.name(pname)} is not "
                           "accepted")
@@ -424,6 +476,9 @@ class Texture:
             gl.TEXTURE_PRIORITY: self.priority,
             gl.GENERATE_MIPMAP: gl.TRUE if self.generate_mipmap else gl.FALSE,
             gl.TEXTURE_RESIDENT: gl.TRUE,
+            gl.DEPTH_TEXTURE_MODE: self.depth_texture_mode,
+            gl.TEXTURE_COMPARE_MODE: self.compare_mode,
+            gl.TEXTURE_COMPARE_FUNC: self.compare_func,
         }
         if pname in (gl.TEXTURE_BORDER_COLOR, gl.TEXTURE_BORDER_VALUES_NV):
             # NV_texture_shader: both return the border values unclamped
@@ -437,6 +492,7 @@ class Texture:
         gl.TEXTURE_ALPHA_SIZE: "A", gl.TEXTURE_LUMINANCE_SIZE: "L",
         gl.TEXTURE_INTENSITY_SIZE: "I", gl.TEXTURE_HI_SIZE_NV: "HI", gl.TEXTURE_LO_SIZE_NV: "LO",
         gl.TEXTURE_DS_SIZE_NV: "DS", gl.TEXTURE_DT_SIZE_NV: "DT", gl.TEXTURE_MAG_SIZE_NV: "MAG",
+        gl.TEXTURE_DEPTH_SIZE: "D",
     }
 
     def get_tex_level_parameter(self, target: int, level: int, pname: int) -> int:
@@ -576,11 +632,26 @@ class Texture:
             return 0.5
         return 0.0
 
-    def packed(self) -> PackedTexture:
+    def packed(self, compare: bool = True) -> PackedTexture:
         """The plain-array form both samplers read (see :mod:`gpuemu.texture.packed`).
+
+        Parameters
+        ----------
+        compare : bool
+            False: lookups return Dt even if the texture :attr:`compares` (the stage acts
+            as if TEXTURE_COMPARE_MODE were NONE, as ATI_fragment_shader and
+            ARB_fragment_program require); the texel arrays are shared.
 
         Cached until the texture changes. Raises IncompleteTextureError if not complete.
         """
+        p = self._packed_full()
+        if not compare and p.iparams[IP_COMPARE] != COMPARE_NONE:
+            ip = p.iparams.copy()
+            ip[IP_COMPARE] = COMPARE_NONE
+            return p._replace(iparams=ip)
+        return p
+
+    def _packed_full(self) -> PackedTexture:
         if self._packed is not None:
             return self._packed
         if not self.is_complete():
@@ -618,6 +689,7 @@ class Texture:
         ip[IP_WRAP_R] = WRAP_CODES[self.wrap_r]
         ip[IP_WEIGHT_BITS] = self._weight_bits
         ip[IP_NCOMP] = ncomp
+        ip[IP_COMPARE] = COMPARE_CODES[self.compare_func] if self.compares else COMPARE_NONE
         fp = np.zeros(N_FPARAMS, dtype=np.float32)
         fp[FP_BORDER:FP_BORDER + ncomp] = border_components(self.border_values, fmt)
         fp[FP_C] = self.switch_over_c
@@ -631,7 +703,8 @@ class Texture:
         """Coordinates a lookup reads: 1 (1D), 2 (2D, rectangle), 3 (3D, cube map)."""
         return 3 if self.cube else self.dims
 
-    def sample(self, coords: np.ndarray, lod: np.ndarray | None = None) -> np.ndarray:
+    def sample(self, coords: np.ndarray, lod: np.ndarray | None = None, *,
+               compare: bool = True) -> np.ndarray:
         """Texture lookups (vectorised NumPy path).
 
         Parameters
@@ -639,16 +712,20 @@ class Texture:
         coords : float32 (N, k)
             k = :attr:`coord_count` (extra columns are ignored): (s) for 1D, (s, t) for 2D,
             (s, t) in texels for rectangles, (s, t, r) for 3D, the direction (s, t, r) for
-            cube maps. Already divided by q.
+            cube maps. Already divided by q. A depth texture that :attr:`compares` also
+            reads r, the reference R, from column 2: pass (s, t, r) (1D: (s, t, r) too).
         lod : float32 (N,) or None
             Per-fragment lambda' (log2 rho plus the clamped biases; this method clamps it
             to [TEXTURE_MIN_LOD, TEXTURE_MAX_LOD]). None: lambda = 0, the magnification
             rule on levelbase (and NaN entries likewise).
+        compare : bool
+            False: return Dt, as if TEXTURE_COMPARE_MODE were NONE (see :meth:`packed`).
 
         Returns
         -------
         float32 (N, C)
-            The base format's own components (see :data:`formats.BASE_COMPONENTS`).
+            The base format's own components (see :data:`formats.BASE_COMPONENTS`); for a
+            depth texture the one component D: Dt, or the comparison's result in [0, 1].
         """
         c = np.asarray(coords)
         if c.ndim == 1 and self.coord_count == 1:
@@ -656,8 +733,47 @@ class Texture:
         if c.ndim != 2 or c.shape[1] < self.coord_count:
             raise ValueError(f"coords must have shape (N, {self.coord_count}) for "
                              f"{gl.name(self.target)}, not {c.shape}")
+        p = self.packed(compare)
+        if p.iparams[IP_COMPARE] != COMPARE_NONE and c.shape[1] < 3:
+            raise ValueError(f"a depth comparison reads the r coordinate: coords must have "
+                             f"shape (N, 3), not {c.shape}")
         if lod is not None:
             lod = np.asarray(lod, dtype=np.float32)
             if lod.shape != (c.shape[0],):
                 raise ValueError(f"lod must have shape ({c.shape[0]},), not {lod.shape}")
-        return sampling.sample(self.packed(), c.astype(np.float32, copy=False), lod)
+        return sampling.sample(p, c.astype(np.float32, copy=False), lod)
+
+
+class _UncomparedTexture:
+    """A texture as a stage for which TEXTURE_COMPARE_MODE acts as NONE sees it: lookups
+    return Dt; everything else is the texture's own (read-only use)."""
+
+    def __init__(self, texture: Texture) -> None:
+        self._texture = texture
+
+    def __getattr__(self, name):
+        return getattr(self._texture, name)
+
+    @property
+    def compares(self) -> bool:
+        return False
+
+    def packed(self, compare: bool = True) -> PackedTexture:
+        return self._texture.packed(False)
+
+    def sample(self, coords: np.ndarray, lod: np.ndarray | None = None, *,
+               compare: bool = True) -> np.ndarray:
+        return self._texture.sample(coords, lod, compare=False)
+
+
+def without_compare(texture):
+    """``texture`` with its depth comparison off, for the stages that ignore ARB_shadow.
+
+    ATI_fragment_shader and ARB_fragment_program (their "Interactions with ARB_shadow"): "if
+    fragment shader [program] mode is enabled, the GL behaves as if TEXTURE_COMPARE_MODE_ARB
+    is NONE"; texture shader stages too (docs/textures.md). A texture that does not compare
+    (any other object, None included) is returned unchanged.
+    """
+    if isinstance(texture, Texture) and texture.compares:
+        return _UncomparedTexture(texture)
+    return texture

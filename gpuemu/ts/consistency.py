@@ -96,7 +96,12 @@ def texture_format(tex) -> tuple[str, tuple]:
     if fmt is None or not hasattr(fmt, "base"):
         fmt = getattr(tex, "format", None)
     if fmt is not None and hasattr(fmt, "base"):
-        return str(fmt.base), tuple(bool(x) for x in fmt.signed)
+        base = str(fmt.base)
+        if base == "DEPTH_COMPONENT":
+            # GL 1.4 3.8.5: treated as the LUMINANCE, INTENSITY or ALPHA texture its
+            # DEPTH_TEXTURE_MODE names (``base_format``); unsigned
+            base = tex.base_format
+        return base, tuple(bool(x) for x in fmt.signed)
     base = tex.base_format
     if not isinstance(base, str):
         base = _BASE_NAMES[int(base)]

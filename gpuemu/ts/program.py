@@ -6,6 +6,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .._kernel_cache import run_lanes
+from ..texture.texture import without_compare
 from . import ir
 from .consistency import analyse
 from .formatter import format_program
@@ -129,7 +130,10 @@ class TextureShader:
         -------
         TextureShaderResult
         """
-        textures = textures or {}
+        # NV_texture_shader predates ARB_shadow and defines stage results only for its own
+        # formats: its stages sample a depth texture as its DEPTH_TEXTURE_MODE base with the
+        # comparison off, as the other programmable stages must (docs/textures.md)
+        textures = {u: without_compare(t) for u, t in (textures or {}).items()}
         units = len(self.program.stages)
         n = None
         for v in texcoords.values():
