@@ -26,11 +26,12 @@ import numpy as np
 from .._kernel_cache import jit
 
 from .packed import (
-    COMPARE_GEQUAL, COMPARE_NONE, IP_COMPARE, FILTER_LINEAR, FILTER_LINEAR_MIPMAP_LINEAR, FILTER_LINEAR_MIPMAP_NEAREST, FILTER_NEAREST,
-    FILTER_NEAREST_MIPMAP_NEAREST, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE,
-    IP_BORDER, IP_CUBE, IP_DIMS, IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_NLEVELS, IP_Q,
-    IP_RECT, IP_WEIGHT_BITS, IP_WRAP_R, IP_WRAP_S, IP_WRAP_T, WRAP_CLAMP,
-    WRAP_CLAMP_TO_BORDER, WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT, WRAP_REPEAT,
+    COMPARE_GEQUAL, COMPARE_NONE, FILTER_LINEAR, FILTER_LINEAR_MIPMAP_LINEAR,
+    FILTER_LINEAR_MIPMAP_NEAREST, FILTER_NEAREST, FILTER_NEAREST_MIPMAP_NEAREST, FP_BORDER,
+    FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE, IP_BORDER, IP_COMPARE, IP_CUBE, IP_DIMS,
+    IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_NLEVELS, IP_Q, IP_RECT, IP_WEIGHT_BITS,
+    IP_WRAP_R, IP_WRAP_S, IP_WRAP_T, WRAP_CLAMP, WRAP_CLAMP_TO_BORDER, WRAP_CLAMP_TO_EDGE,
+    WRAP_MIRRORED_REPEAT, WRAP_REPEAT,
 )
 
 F0 = np.float32(0.0)
@@ -89,22 +90,6 @@ def quantise_weight(a, bits):
         return a
     scale = np.float32(1 << bits)
     return np.floor(a * scale + FHALF) / scale
-
-
-@_jit
-def compare_reference(r):
-    """R of 3.8.14: r clamped to [0, 1], NaN taken as 0."""
-    if r > F0:
-        return min(r, F1)
-    return F0
-
-
-@_jit
-def shadow_compare(dt, ref, mode):
-    """3.8.14 for one texel: 1.0 where R <= Dt (LEQUAL) or R >= Dt (GEQUAL), else 0.0."""
-    if mode == COMPARE_GEQUAL:
-        return F1 if ref >= dt else F0
-    return F1 if ref <= dt else F0
 
 
 @_jit
@@ -233,10 +218,16 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
     ws = iparams[IP_WRAP_S]
     wt = iparams[IP_WRAP_T]
     wr = iparams[IP_WRAP_R]
-    # depth comparison (3.8.14): each texel read becomes 1.0 or 0.0 before any weighting;
-    # depth textures are 1D, 2D or rectangles, so r is free to carry the reference
+    # Depth comparison (3.8.14): each texel read becomes 1.0 or 0.0 before any weighting.
+    # Depth textures are 1D, 2D or rectangles, so r is free to carry R = clamp(r, 0, 1) (NaN
+    # as 0). R >= Dt is written -R <= -Dt (exact for these finite values), one expression
+    # for both functions. This exact form and order is measured to keep the other lookups
+    # as fast as before the comparison existed: helper calls, or sgn computed before ref,
+    # made every lookup about twice as slow (LLVM's choices on the whole function).
     cmp = iparams[IP_COMPARE] if dims < 3 else COMPARE_NONE
-    ref = compare_reference(r) if cmp != COMPARE_NONE else F0
+    ref = min(r, F1) if r > F0 else F0
+    sgn = np.float32(-1.0) if cmp == COMPARE_GEQUAL else F1
+    sref = sgn * ref
     for level_pass in range(nimg):
         img = image + level_pass
         off = levels[img, 0]
@@ -251,10 +242,14 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
             j = nearest_index(vv, h) if dims >= 2 else np.int64(0)
             k = nearest_index(xx, d) if dims == 3 else np.int64(0)
             row = texel_row(off, w, h, d, bs, bsy, bsz, i, j, k)
+            if cmp != COMPARE_NONE:
+                # a depth texture has one component
+                dt = texels[row, 0] if row >= 0 else fparams[FP_BORDER]
+                tau = F1 if sref <= sgn * dt else F0
+                out[0] = tau if level_pass == 0 else g * out[0] + f * tau
+                continue
             for c in range(ncomp):
                 tau = texels[row, c] if row >= 0 else fparams[FP_BORDER + c]
-                if cmp != COMPARE_NONE:
-                    tau = shadow_compare(tau, ref, cmp)
                 if level_pass == 0:
                     out[c] = tau
                 else:
@@ -265,13 +260,17 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
             r0 = texel_row(off, w, h, d, bs, bsy, bsz, i0, 0, 0)
             r1 = texel_row(off, w, h, d, bs, bsy, bsz, i1, 0, 0)
             wa = F1 - alpha
+            if cmp != COMPARE_NONE:
+                b = fparams[FP_BORDER]
+                t0 = (F1 if sref <= sgn * (texels[r0, 0] if r0 >= 0 else b) else F0)
+                t1 = (F1 if sref <= sgn * (texels[r1, 0] if r1 >= 0 else b) else F0)
+                tau = wa * t0 + alpha * t1
+                out[0] = tau if level_pass == 0 else g * out[0] + f * tau
+                continue
             for c in range(ncomp):
                 b = fparams[FP_BORDER + c]
                 t0 = texels[r0, c] if r0 >= 0 else b
                 t1 = texels[r1, c] if r1 >= 0 else b
-                if cmp != COMPARE_NONE:
-                    t0 = shadow_compare(t0, ref, cmp)
-                    t1 = shadow_compare(t1, ref, cmp)
                 tau = wa * t0 + alpha * t1
                 if level_pass == 0:
                     out[c] = tau
@@ -288,17 +287,21 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
             r10 = texel_row(off, w, h, d, bs, bsy, bsz, i1, j0, 0)
             r01 = texel_row(off, w, h, d, bs, bsy, bsz, i0, j1, 0)
             r11 = texel_row(off, w, h, d, bs, bsy, bsz, i1, j1, 0)
+            if cmp != COMPARE_NONE:
+                b = fparams[FP_BORDER]
+                t00 = (F1 if sref <= sgn * (texels[r00, 0] if r00 >= 0 else b) else F0)
+                t10 = (F1 if sref <= sgn * (texels[r10, 0] if r10 >= 0 else b) else F0)
+                t01 = (F1 if sref <= sgn * (texels[r01, 0] if r01 >= 0 else b) else F0)
+                t11 = (F1 if sref <= sgn * (texels[r11, 0] if r11 >= 0 else b) else F0)
+                tau = ab00 * t00 + ab10 * t10 + ab01 * t01 + ab11 * t11
+                out[0] = tau if level_pass == 0 else g * out[0] + f * tau
+                continue
             for c in range(ncomp):
                 b = fparams[FP_BORDER + c]
                 t00 = texels[r00, c] if r00 >= 0 else b
                 t10 = texels[r10, c] if r10 >= 0 else b
                 t01 = texels[r01, c] if r01 >= 0 else b
                 t11 = texels[r11, c] if r11 >= 0 else b
-                if cmp != COMPARE_NONE:
-                    t00 = shadow_compare(t00, ref, cmp)
-                    t10 = shadow_compare(t10, ref, cmp)
-                    t01 = shadow_compare(t01, ref, cmp)
-                    t11 = shadow_compare(t11, ref, cmp)
                 tau = ab00 * t00 + ab10 * t10 + ab01 * t01 + ab11 * t11
                 if level_pass == 0:
                     out[c] = tau
@@ -377,5 +380,5 @@ def sample_many(texels, levels, iparams, fparams, coords, lods, out):
 
 
 __all__ = ["sample", "sample_inline", "sample_1d", "sample_2d", "sample_3d", "sample_many",
-           "cube_face", "compare_reference", "shadow_compare",
+           "cube_face",
            "texel_coord", "nearest_index", "linear_axis", "texel_row", "quantise_weight"]

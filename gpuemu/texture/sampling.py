@@ -10,11 +10,12 @@ from __future__ import annotations
 import numpy as np
 
 from .packed import (
-    COMPARE_GEQUAL, COMPARE_NONE, IP_COMPARE, FILTER_LINEAR, FILTER_LINEAR_MIPMAP_LINEAR, FILTER_LINEAR_MIPMAP_NEAREST, FILTER_NEAREST,
-    FILTER_NEAREST_MIPMAP_NEAREST, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE,
-    IP_BORDER, IP_CUBE, IP_DIMS, IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_NLEVELS, IP_Q,
-    IP_RECT, IP_WEIGHT_BITS, IP_WRAP_R, IP_WRAP_S, IP_WRAP_T, WRAP_CLAMP,
-    WRAP_CLAMP_TO_BORDER, WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT, WRAP_REPEAT,
+    COMPARE_GEQUAL, COMPARE_NONE, FILTER_LINEAR, FILTER_LINEAR_MIPMAP_LINEAR,
+    FILTER_LINEAR_MIPMAP_NEAREST, FILTER_NEAREST, FILTER_NEAREST_MIPMAP_NEAREST, FP_BORDER,
+    FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE, IP_BORDER, IP_COMPARE, IP_CUBE, IP_DIMS,
+    IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_NLEVELS, IP_Q, IP_RECT, IP_WEIGHT_BITS,
+    IP_WRAP_R, IP_WRAP_S, IP_WRAP_T, WRAP_CLAMP, WRAP_CLAMP_TO_BORDER, WRAP_CLAMP_TO_EDGE,
+    WRAP_MIRRORED_REPEAT, WRAP_REPEAT,
     PackedTexture,
 )
 
@@ -89,9 +90,10 @@ def compare_reference(r: np.ndarray) -> np.ndarray:
 def shadow_compare(dt: np.ndarray, ref: np.ndarray, mode: int) -> np.ndarray:
     """3.8.14 per texel: 1.0 where R <= Dt (LEQUAL) or R >= Dt (GEQUAL), else 0.0.
 
-    dt float32 (N, 1), ref float32 (N,), mode a COMPARE_* code other than NONE."""
-    hit = (ref[:, None] >= dt) if mode == COMPARE_GEQUAL else (ref[:, None] <= dt)
-    return np.where(hit, F1, F0)
+    dt float32 (N, 1), ref float32 (N,), mode a COMPARE_* code other than NONE. As in the
+    kernels, R >= Dt is evaluated as -R <= -Dt (exact: both are finite, in [0, 1])."""
+    sgn = np.float32(-1.0) if mode == COMPARE_GEQUAL else F1
+    return np.where((sgn * ref)[:, None] <= sgn * dt, F1, F0)
 
 
 def _fetch(p: PackedTexture, off, w, h, d, bs, bsy, bsz, i, j, k, ref=None) -> np.ndarray:
