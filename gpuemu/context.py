@@ -32,6 +32,7 @@ from .arb_program_state import ArbFragmentProgramMixin
 from .errors import GLError
 from .pipeline import geometry, raster
 from .pipeline import lighting as _lighting
+from .pipeline import observers as _observers
 from .pipeline import texgen as _texgen
 from .pipeline.clip_lines import LINE_MODES
 from .pipeline.fragments import Fragments
@@ -188,6 +189,9 @@ class _Attribs:
     """The 16 attribute streams of a batch of n vertices: arrays where they vary, the current
     value (broadcast, never copied) where they do not."""
 
+    #: int64 (n,): the array element of each vertex (None for Begin/End), for draw observers.
+    array_elements = None
+
     def __init__(self, n: int, current: np.ndarray, arrays: dict[int, np.ndarray],
                  edge: np.ndarray | None = None) -> None:
         self.n = int(n)
@@ -201,8 +205,10 @@ class _Attribs:
         return np.broadcast_to(self.current[i], (self.n, 4)) if a is None else a
 
     def take(self, idx: np.ndarray) -> "_Attribs":
-        return _Attribs(idx.size, self.current, {k: v[idx] for k, v in self.arrays.items()},
-                        None if self.edge is None else self.edge[idx])
+        out = _Attribs(idx.size, self.current, {k: v[idx] for k, v in self.arrays.items()},
+                       None if self.edge is None else self.edge[idx])
+        out.array_elements = idx if self.array_elements is None else self.array_elements[idx]
+        return out
 
 
 def _distinct_elements(ind: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -397,6 +403,20 @@ class Context(ArbFragmentProgramMixin):
         #: then (Fragments, shaded rgba float32 (N, 4), keep bool (N,) or None).
         self.capture_fragments = False
         self.last_fragments = None
+        # draw observers (gpuemu.pipeline.observers) and the one observing the current draw
+        self._draw_observers = _observers.ObserverList()
+        self._observation = None
+
+    def add_draw_observer(self, observer) -> None:
+        """Report every later draw's stages to ``observer`` (its methods ``draw_begin``,
+        ``rasterized``, ``shaded``, ``fragment_ops``, each optional; see
+        :mod:`gpuemu.pipeline.observers`). Observing does not change what a draw renders."""
+        if observer not in self._draw_observers:
+            self._draw_observers.append(observer)
+
+    def remove_draw_observer(self, observer) -> None:
+        """Stop reporting draws to ``observer`` (a ValueError if it is not attached)."""
+        self._draw_observers.remove(observer)
 
     # ================================================================== errors
     def _record(self, e: GLError) -> None:
@@ -1426,7 +1446,9 @@ class Context(ArbFragmentProgramMixin):
             if offs.size and int(offs.max()) >= buf.size:
                 raise GLError(gl.INVALID_OPERATION, "edge flag array element beyond the array")
             edge = buf[offs] != 0
-        return _Attribs(n, self.current, arrays, edge)
+        batch = _Attribs(n, self.current, arrays, edge)
+        batch.array_elements = idx
+        return batch
 
     @_gl_command
     def DrawArrays(self, mode: int, first: int, count: int) -> None:
@@ -2371,6 +2393,8 @@ class Context(ArbFragmentProgramMixin):
 
     def _draw(self, mode: int, attribs: _Attribs, elements: np.ndarray | None) -> None:
         st = DrawStats()
+        self._observation = self._draw_observers.start(self, mode, attribs, elements) \
+            if self._draw_observers else None
         if gl.FRAGMENT_PROGRAM_ARB in self.enables and self._arb_fragment_configuration() is None:
             # ARBfp 2.14.1: drawing with fragment program mode on and no valid program.
             self._record(GLError(gl.INVALID_OPERATION, "draw: FRAGMENT_PROGRAM_ARB is enabled "
@@ -2514,6 +2538,13 @@ class Context(ArbFragmentProgramMixin):
         depth_offset = None
         if need_z and self.polygon_offset.fill:
             depth_offset = self._polygon_offset(xw, yw, zw, tris)[r.tri]
+        obs = self._observation
+        if obs is not None and not need_z:
+            # the observers get the window depth the draw does not need (the image is the same)
+            wz = raster.interpolate_depth(r.bary, r.tri, zw[tris])
+            obs.window_z = wz if not poly_batches else self._merge_polygon_batches(
+                Fragments(r.x, r.y, wz, frags.prim, ff, {}, {}), None, poly_batches, bound,
+                [])[0].z
         if poly_batches:
             frags, depth_offset = self._merge_polygon_batches(frags, depth_offset, poly_batches,
                                                               bound, merged)
@@ -2915,6 +2946,9 @@ class Context(ArbFragmentProgramMixin):
         operations, and the draw's counters. ``depth_offset`` (float64 (N,)) is the polygon
         offset o of each fragment, or None."""
         sec = st.seconds
+        obs = self._observation
+        if obs is not None:
+            obs.rasterized(frags, depth_offset)
         if depth_offset is not None and shader is not None and \
                 getattr(shader, "writes_depth", True) is not False:
             # A configuration that may replace the depth (DEPTH_REPLACE, result.depth) replaces
@@ -2930,9 +2964,15 @@ class Context(ArbFragmentProgramMixin):
             if early_killed:
                 frags = frags.subset(ok)
                 early_keep.append(ok)
+                if obs is not None:
+                    obs.early_depth(ok)
                 if depth_offset is not None:
                     depth_offset = depth_offset[ok]
         if len(frags) == 0:
+            if obs is not None:
+                none = np.zeros((0, 4), np.float32)
+                obs.shaded(frags, none, None, shader, bound)
+                obs.fragment_ops(self.framebuffer, frags, none, self.ops, None, None)
             st.killed = early_killed
             st.counters = {"early_depth_killed": early_killed, "shaded": 0, "passed": 0}
             sec["shade"] = sec["ops"] = 0.0
@@ -2949,6 +2989,9 @@ class Context(ArbFragmentProgramMixin):
 
         if self.capture_fragments:
             self.last_fragments = (frags, np.asarray(rgba, np.float32), keep)
+        if obs is not None:
+            obs.shaded(frags, rgba, keep, shader, bound)
+            obs.fragment_ops(self.framebuffer, frags, rgba, self.ops, keep, depth_offset)
         cnt = apply_fragment_ops(self.framebuffer, frags, np.asarray(rgba, np.float32),
                                  self.ops, keep=keep, backend=self.engine,
                                  depth_offset=depth_offset)

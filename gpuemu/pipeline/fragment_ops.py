@@ -35,6 +35,7 @@ import numpy as np
 
 from .. import gl
 from .._kernel_cache import jit, jit_generated
+from . import observers as _obs
 from .fragments import Fragments
 from .framebuffer import UNORM8_TO_FLOAT, Framebuffer, quantize_unorm8
 from .state import FragmentOpsState
@@ -240,10 +241,12 @@ def _store_np(fmt: str, v: np.ndarray) -> np.ndarray:
     return v
 
 
-def _ordered_numpy(key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp):
+def _ordered_numpy(key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp, failed=None):
     """Layered NumPy executor of the ordered stage. Returns (killed_depth, depth_writes,
     passed, killed_stencil, stencil_writes). ``cbuf`` is (npix, 4), ``dbuf`` and ``sbuf``
-    (npix,) — views into the framebuffer; ``sp`` = (ref, value mask, write mask, smax)."""
+    (npix,) — views into the framebuffer; ``sp`` = (ref, value mask, write mask, smax).
+    ``failed`` (int8 (n,), optional) receives the observers' code of the test each fragment
+    fails (:mod:`gpuemu.pipeline.observers`)."""
     fmt, depth_func, depth_write, blend, mask, stencil, logic = key
     n = pix.shape[0]
     if n == 0:
@@ -277,11 +280,15 @@ def _ordered_numpy(key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp):
             sv = sbuf[p].astype(np.int64)
             ok = _compare(sfunc, np.full(p.shape[0], ref & vm, np.int64), sv & vm)
             bad = ~ok
+            if failed is not None:
+                failed[idx[bad]] = _obs.STENCIL
             skilled += int(np.count_nonzero(bad))
             swrites += _stencil_write_np(sfail, sbuf, p[bad], sv[bad], ref, wm, smax)
             idx, p, sv = idx[ok], p[ok], sv[ok]
         if depth_func is not None:
             ok = _compare(depth_func, zq[idx], dbuf[p])
+            if failed is not None:
+                failed[idx[~ok]] = _obs.DEPTH
             killed += int(idx.shape[0] - np.count_nonzero(ok))
             if stencil is not None:
                 bad = ~ok
@@ -477,7 +484,8 @@ def _ordered_numba(key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp):
 def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
                        state: FragmentOpsState, keep: np.ndarray | None = None,
                        backend: str = "numba",
-                       depth_offset: np.ndarray | None = None) -> FragmentCounters:
+                       depth_offset: np.ndarray | None = None,
+                       outcome: np.ndarray | None = None) -> FragmentCounters:
     """Run the per-fragment operations on one batch and update ``fb`` in place.
 
     Parameters
@@ -498,6 +506,10 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
         the sum is clamped to [0, 1] (the spec's preferred choice) and then converted to the
         depth buffer's fixed point, so an offset of one step 1/(2^b - 1) moves the stored
         value by exactly one.
+    outcome : int8 (N,), optional
+        Receives, per fragment, :data:`~gpuemu.pipeline.observers.PASSED` or the code of the
+        test that removed it (for draw observers). The ordered stage then runs on the NumPy
+        executor, the one that reports per fragment (the two are bit-identical).
 
     Returns
     -------
@@ -517,10 +529,14 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
     if live.shape != (n,):
         raise ValueError(f"apply_fragment_ops: keep must have shape ({n},), got {live.shape}")
     cnt.killed_shader = int(n - np.count_nonzero(live))
+    if outcome is not None:
+        outcome[:] = np.where(live, _obs.PASSED, _obs.DISCARDED)
 
     # Pixel ownership: the window owns exactly the pixels inside it.
     inside = (x >= 0) & (x < fb.width) & (y >= 0) & (y < fb.height)
     cnt.killed_ownership = int(np.count_nonzero(live & ~inside))
+    if outcome is not None:
+        outcome[live & ~inside] = _obs.OWNERSHIP
     live &= inside
 
     sc = state.scissor
@@ -528,6 +544,8 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
         bx, by, bw, bh = (int(v) for v in sc.box)
         ins = (x >= bx) & (x < bx + bw) & (y >= by) & (y < by + bh)
         cnt.killed_scissor = int(np.count_nonzero(live & ~ins))
+        if outcome is not None:
+            outcome[live & ~ins] = _obs.SCISSOR
         live &= ins
 
     idx = np.flatnonzero(live)
@@ -551,6 +569,8 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
             ref = np.float32(min(max(float(at.ref), 0.0), 1.0))
             ok = _compare(at.func, src[:, 3], ref)
         cnt.killed_alpha = int(idx.shape[0] - np.count_nonzero(ok))
+        if outcome is not None:
+            outcome[idx[~ok]] = _obs.ALPHA
         idx, src = idx[ok], src[ok]
 
     _, depth_func, _, blend, mask, stencil, logic = key
@@ -579,8 +599,15 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
     else:
         sp = np.zeros(4, np.int64)
         sbuf = np.zeros(1, np.uint8)
-    run = _ordered_numba if backend == "numba" else _ordered_numpy
-    killed, dwrites, passed, skilled, swrites = run(key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp)
+    if outcome is not None:
+        failed = np.zeros(idx.shape[0], np.int8)
+        killed, dwrites, passed, skilled, swrites = _ordered_numpy(
+            key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp, failed)
+        outcome[idx] = failed
+    else:
+        run = _ordered_numba if backend == "numba" else _ordered_numpy
+        killed, dwrites, passed, skilled, swrites = run(key, pix, zq, src, cbuf, dbuf, cc, sbuf,
+                                                        sp)
     cnt.killed_depth = killed
     cnt.depth_writes = dwrites
     cnt.passed = passed
