@@ -1,14 +1,15 @@
 """``celproj debug-pixel``: the history of one pixel of a cell-projection render.
 
-It renders exactly as ``celproj render`` does (:class:`celproj.render.Renderer`), with a
-context that also keeps, for every draw, the fragments that reached the pixel, what the
-fragment stage made of them, and the framebuffer before the draw. For each fragment it prints
-its cell and face, its interpolated texture coordinates and colours, every texture-shader
-stage and combiner (or ATI instruction pair) result -- recorded by the same interpreter
-functions the render used (:mod:`gpuemu.debugger`), and checked bit for bit against the
-colour the render shaded -- and the framebuffer value before and after blending, replayed
-with the render's own per-fragment operations (:func:`gpuemu.pipeline.fragment_ops.
-apply_fragment_ops`) and checked against the rendered pixel.
+It renders exactly as ``celproj render`` does (:class:`celproj.render.Renderer`), with a draw
+observer (:class:`PixelRecorder`, see :mod:`gpuemu.pipeline.observers`) attached to the
+render's context; observing changes nothing in the draws. For each fragment that reached the
+pixel it prints its cell and face, window depth, interpolated texture coordinates and
+colours, every texture-shader stage and combiner (or ATI instruction pair) result -- recorded
+by the same interpreter functions the render used (:mod:`gpuemu.debugger`), and checked bit for
+bit against the colour the render shaded -- and what the per-fragment operations did: the test
+it failed, if any, and the framebuffer value before and after, from the observer's replay of
+the render's own :func:`~gpuemu.pipeline.fragment_ops.apply_fragment_ops`, checked against the
+rendered pixel.
 
 ``--fragment N --debug`` hands fragment N to the instruction debugger; ``--vertex K`` (with
 ``--fragment N``) hands vertex K (0..2) of its triangle, with the attributes and program
@@ -20,7 +21,6 @@ files have row 0 at the top, so image row = height - 1 - y.
 from __future__ import annotations
 
 import argparse
-import copy
 import json
 import sys
 from dataclasses import dataclass, field
@@ -45,15 +45,21 @@ class FragmentRecord:
     elements : tuple of 3 int
         Vertex indices of the triangle (rows of the vertex arrays).
     depth : float
-        Window depth.
+        Window depth (interpolated even where the render has no depth buffer).
     attrs : dict str -> float32 (4,)
         Interpolated attributes (``TEX0``.., ``COL0``, ...).
-    rgba : float32 (4,)
-        The colour the render's fragment stage produced.
+    rgba : float32 (4,) or None
+        The colour the render's fragment stage produced (None: never shaded, the early depth
+        test rejected it).
     kept : bool
         False if the fragment stage discarded it.
     before, after : float32 (4,)
         The pixel before and after this fragment's per-fragment operations.
+    outcome : str
+        ``"passed"`` or which test removed the fragment
+        (:data:`gpuemu.pipeline.observers.OUTCOME_NAMES`).
+    depth_buffer : (float, float) or None
+        The depth buffer at the pixel before and after (None without a depth buffer).
     trace : gpuemu.debugger.Trace or None
         The instruction trace of the fragment stage (None for the float path, which has no
         program).
@@ -67,10 +73,12 @@ class FragmentRecord:
     elements: tuple
     depth: float
     attrs: dict
-    rgba: np.ndarray
+    rgba: np.ndarray | None
     kept: bool
     before: np.ndarray
     after: np.ndarray
+    outcome: str = "passed"
+    depth_buffer: tuple | None = None
     trace: object = None
     session: object = None
     vertex_session: object = None
@@ -92,56 +100,63 @@ class PixelHistory:
     camera: object = None
 
 
-class _Recorder:
-    """Wraps the render's fragment stage and keeps what each draw shaded."""
+class PixelRecorder:
+    """A draw observer (:mod:`gpuemu.pipeline.observers`) that keeps, for every draw, what
+    happened to the fragments at one window pixel."""
 
-    def __init__(self, inner, log):
-        self._inner = inner
-        self._log = log
+    def __init__(self, x: int, y: int):
+        self.x, self.y = int(x), int(y)
+        self.pixels = ((self.x, self.y),)
+        self.initial = None          # the pixel (as stored) before the first draw
+        self.color_format = None
+        self.depth_max = None
+        self.draws = []              # one dict per draw that has fragments at the pixel
+        self._cur = None
 
-    def __getattr__(self, name):
-        return getattr(self._inner, name)
+    def draw_begin(self, rec):
+        from gpuemu import gl
 
-    def shade(self, frags, bound):
-        rgba, keep = self._inner.shade(frags, bound)
-        self._log.append((frags, bound, np.asarray(rgba, np.float32),
-                          None if keep is None else np.asarray(keep, bool)))
-        return rgba, keep
+        ctx = rec.context
+        fb = ctx.framebuffer
+        if self.color_format is None:
+            inside = 0 <= self.x < fb.width and 0 <= self.y < fb.height
+            self.initial = fb.color[self.y, self.x].copy() if inside else None
+            self.color_format = fb.format
+            self.depth_max = fb.depth_max if fb.depth is not None else None
+        prog = ctx.programs.get(ctx.bound_program) if ctx.IsEnabled(gl.VERTEX_PROGRAM_NV) \
+            else None
+        self._cur = {"draw": rec.draw, "begin": rec, "params": ctx.params.copy(),
+                     "program": None if prog is None else prog[1]}
 
+    def rasterized(self, rec):
+        f = rec.fragments
+        sel = np.flatnonzero((f.x == self.x) & (f.y == self.y))
+        cur, self._cur = self._cur, None
+        if sel.size == 0:
+            return                   # nothing here: keep no reference to the draw's data
+        cur["sel"] = sel
+        cur["frags"] = f.subset(sel)
+        cur["window_z"] = rec.window_z[sel]
+        self.draws.append(cur)
+        self._cur = cur
 
-def _capturing_context(base, box):
-    class CapturingContext(base):
-        """A :class:`gpuemu.Context` that records what ``debug-pixel`` needs (nothing else
-        changes: the draws run unchanged)."""
+    def shaded(self, rec):
+        cur = self._cur
+        if cur is None:
+            return
+        at = np.flatnonzero(np.isin(rec.index, cur["sel"]))
+        pos = np.searchsorted(cur["sel"], rec.index[at])
+        cur["rgba"] = {int(p): rec.rgba[i].copy() for p, i in zip(pos, at)}
+        cur["keep"] = {int(p): bool(rec.keep[i]) for p, i in zip(pos, at)}
+        cur["shader"], cur["textures"] = rec.shader, rec.textures
 
-        def __init__(self, *a, **kw):
-            super().__init__(*a, **kw)
-            self._dp_shaded = []
-            self._dp_arrays = {}
-            self._dp_draws = []
-            box.append(self)
-
-        def VertexAttribPointerNV(self, index, size, type, stride, pointer):
-            self._dp_arrays[int(index)] = np.asarray(pointer)
-            return super().VertexAttribPointerNV(index, size, type, stride, pointer)
-
-        def set_fragment_shader(self, obj, *, when=None):
-            if obj is not None:
-                obj = _Recorder(obj, self._dp_shaded)
-            return super().set_fragment_shader(obj, when=when)
-
-        def DrawElements(self, mode, count, type, indices):
-            fb_before = copy.deepcopy(self.framebuffer)
-            params = self.params.copy()
-            n_before = len(self._dp_shaded)
-            super().DrawElements(mode, count, type, indices)
-            shaded = self._dp_shaded[n_before:]
-            self._dp_draws.append({"indices": np.asarray(indices).reshape(-1)[:count].copy(),
-                                   "fb_before": fb_before, "params": params,
-                                   "shaded": shaded[-1] if shaded else None,
-                                   "fb_after_pixel": None})
-            self._dp_shaded[n_before:] = []
-    return CapturingContext
+    def fragment_ops(self, rec):
+        cur = self._cur
+        if cur is None:
+            return
+        cur["ops"] = rec
+        cur["ops_at"] = np.searchsorted(rec.index, cur["sel"])
+        self._cur = None
 
 
 def _to_float(v, fmt):
@@ -157,7 +172,7 @@ def _fragment_program(shader, attrs: dict, lod: dict, bound):
     from gpuemu.debugger.session import Session
     from gpuemu.debugger.sources import LoadedProgram, SourceFile
 
-    inner = getattr(shader, "_inner", shader)
+    inner = shader
     objs = {}
     if hasattr(inner, "ts") and hasattr(inner, "rc"):
         objs = {"ts": inner.ts, "rc": inner.rc}
@@ -200,22 +215,20 @@ def _fragment_program(shader, attrs: dict, lod: dict, bound):
                    precision=getattr(inner, "precision", "float"))
 
 
-def _vertex_session(ctx, draw, elements, label=None):
+def _vertex_session(draw, positions, label=None):
     from gpuemu.debugger.session import Session
     from gpuemu.debugger.sources import LoadedProgram, SourceFile
 
-    p = ctx.programs.get(ctx.bound_program)
-    if p is None:
+    prog = draw["program"]
+    if prog is None:
         return None
-    prog = p[1]
     name = label or (prog.source if prog.source and prog.source != "<string>" else
                      "vertex program")
     loaded = LoadedProgram("vp", {"vp": prog}, [SourceFile(name, prog.text.splitlines())],
                            {"vp": lambda line: (0, line)})
-    rows = np.asarray(elements, np.int64)
-    vin = {i: np.asarray(a, np.float64).reshape(a.shape[0], -1)[rows]
-           for i, a in ctx._dp_arrays.items() if i in prog.used_attribs}
-    return Session(loaded, len(rows), vin=vin, params=draw["params"].astype(np.float64))
+    vin = {i: np.asarray(a, np.float64)
+           for i, a in draw["begin"].vertex_inputs(positions).items() if i in prog.used_attribs}
+    return Session(loaded, len(positions), vin=vin, params=draw["params"].astype(np.float64))
 
 
 def pixel_history(x: int, y: int, mesh=None, *, trace: bool = True, **render_kw) -> PixelHistory:
@@ -227,75 +240,68 @@ def pixel_history(x: int, y: int, mesh=None, *, trace: bool = True, **render_kw)
     celproj.render.RenderError
         Bad render arguments, or a pixel outside the image.
     """
-    import gpuemu
-    from gpuemu.pipeline.fragment_ops import apply_fragment_ops
+    from gpuemu.pipeline.observers import PASSED, outcome_name
 
     from .render import RenderError, Renderer
 
     renderer = mesh if isinstance(mesh, Renderer) else Renderer(mesh, render_kw.pop("scalar", None),
                                                                 render_kw.pop("q_path", None))
-    box = []
-    original = gpuemu.Context
-    gpuemu.Context = _capturing_context(original, box)
-    try:
-        res = renderer.render(**render_kw)
-    finally:
-        gpuemu.Context = original
-    ctx = box[-1]
+    rec = PixelRecorder(x, y)
+    res = renderer.render(draw_observers=(rec,), **render_kw)
     h, w = res.pixels.shape[:2]
     if not (0 <= x < w and 0 <= y < h):
         raise RenderError(f"pixel ({x}, {y}) is outside the {w}x{h} image (x 0..{w - 1}, "
                           f"y 0..{h - 1} from the bottom)")
-    fmt = ctx.framebuffer.format if hasattr(ctx.framebuffer, "format") else ""
+    fmt = rec.color_format
     hist = PixelHistory(x, y, w, h, res.stats["settings"], None, None,
                         res.pixels[y, x].astype(np.float32))
     hist.blend = res.stats["settings"].get("blend", "")
     hist.camera = res.camera
+    label = res.stats["settings"].get("vertex_program")
+    if rec.initial is not None:
+        hist.initial = _to_float(rec.initial, fmt)
     k = 0
-    for di, draw in enumerate(ctx._dp_draws):
-        color = draw["fb_before"].color
-        if hist.initial is None:
-            hist.initial = _to_float(color[y, x], fmt)
-        if draw["shaded"] is None:
-            continue
-        frags, bound, rgba, keep = draw["shaded"]
-        sel = np.flatnonzero((frags.x == x) & (frags.y == y))
-        if sel.size == 0:
-            continue
-        fb = copy.deepcopy(draw["fb_before"])
-        idx = draw["indices"]
-        for i in sel:
-            before = _to_float(fb.color[y, x], fmt)
-            one = frags.subset(np.array([i]))
-            apply_fragment_ops(fb, one, rgba[i:i + 1], ctx.ops,
-                               keep=None if keep is None else keep[i:i + 1],
-                               backend=ctx.engine)
-            after = _to_float(fb.color[y, x], fmt)
-            p = int(frags.prim[i])
-            elems = tuple(int(e) for e in idx[3 * p:3 * p + 3])
+    for draw in rec.draws:
+        ops, at = draw["ops"], draw["ops_at"]
+        begin = draw["begin"]
+        frags = draw["frags"]
+        # the outcome record's fragments are the selected ones, in the same order
+        for j in range(len(frags)):
+            p = int(frags.prim[j])
+            positions = begin.primitive_vertices(p)
+            elems = tuple(int(e) for e in begin.elements[positions])
             cell, face = elems[0] // 12, (elems[0] % 12) // 3
-            attrs = {kk: np.asarray(v[i], np.float32) for kk, v in frags.attrs.items()}
-            lod = {u: float(v[i]) for u, v in frags.lod.items()}
-            rec = FragmentRecord(k, di, p, cell, face, elems, float(frags.z[i]), attrs,
-                                 rgba[i].copy(), True if keep is None else bool(keep[i]),
-                                 before, after)
-            rec.vertex_session = (ctx, draw, elems,
-                                  res.stats["settings"].get("vertex_program"))
-            if trace:
-                sess = _fragment_program(ctx.active_fragment_shader(), attrs, lod, bound)
-                rec.session = sess
+            attrs = {kk: np.asarray(v[j], np.float32) for kk, v in frags.attrs.items()}
+            lod = {u: float(v[j]) for u, v in frags.lod.items()}
+            rgba = draw.get("rgba", {}).get(j)
+            i = at[j]
+            code = int(ops.outcome[i])
+            depth_buffer = None
+            if ops.depth_before is not None:
+                dm = float(rec.depth_max)
+                depth_buffer = (float(ops.depth_before[i]) / dm, float(ops.depth_after[i]) / dm)
+            r = FragmentRecord(k, draw["draw"], p, cell, face, elems,
+                               float(draw["window_z"][j]), attrs, rgba,
+                               draw.get("keep", {}).get(j, True),
+                               _to_float(ops.color_before[i], fmt),
+                               _to_float(ops.color_after[i], fmt),
+                               outcome_name(code) if code != PASSED else "passed", depth_buffer)
+            r.vertex_session = (draw, positions, label)
+            if trace and rgba is not None:
+                sess = _fragment_program(draw["shader"], attrs, lod, draw["textures"])
+                r.session = sess
                 if sess is not None:
-                    rec.trace = sess.trace(0)
-                    got = _final_color(rec.trace)
+                    r.trace = sess.trace(0)
+                    got = _final_color(r.trace)
                     if got is not None and not np.array_equal(
-                            got.view(np.uint32), rec.rgba.astype(np.float32).view(np.uint32)):
+                            got.view(np.uint32), r.rgba.astype(np.float32).view(np.uint32)):
                         hist.problems.append(
                             f"fragment {k}: the debugger's colour {got.tolist()} differs from "
-                            f"the render's {rec.rgba.tolist()}")
-            hist.fragments.append(rec)
+                            f"the render's {r.rgba.tolist()}")
+            hist.fragments.append(r)
             k += 1
     if hist.initial is None:
-        hist.initial = _to_float(ctx.framebuffer.color[y, x], fmt)
+        hist.initial = res.pixels[y, x].astype(np.float32)
     hist.final = hist.fragments[-1].after if hist.fragments else hist.initial
     if not np.array_equal(hist.final, hist.rendered):
         hist.problems.append(f"the replayed pixel {hist.final.tolist()} differs from the rendered "
@@ -311,9 +317,10 @@ def _final_color(trace):
 
 
 def vertex_session_of(rec: FragmentRecord, k: int):
-    """The debugger session of vertex ``k`` (0..2) of the fragment's triangle."""
-    ctx, draw, elems, label = rec.vertex_session
-    return _vertex_session(ctx, draw, elems, label)
+    """The debugger session of the vertices of the fragment's triangle (trace lane ``k``,
+    0..2, for vertex k)."""
+    draw, positions, label = rec.vertex_session
+    return _vertex_session(draw, positions, label)
 
 
 # ------------------------------------------------------------------ text
@@ -342,9 +349,16 @@ def format_history(h: PixelHistory) -> str:
                     parts.append(f"{c.name} = {fmt_value(c.after)}")
                 ev = "".join(f"  !! {e}" for e in st.events)
                 out.append(f"    {st.text}: " + ("; ".join(parts) if parts else "no change") + ev)
-        out.append(f"    shaded colour = {fmt_value(r.rgba)}" + ("" if r.kept else
-                                                                 "  (discarded by the fragment stage)"))
-        out.append(f"    framebuffer: {fmt_value(r.before)} -> {fmt_value(r.after)}")
+        if r.rgba is not None:
+            out.append(f"    shaded colour = {fmt_value(r.rgba)}" + (
+                "" if r.kept else "  (discarded by the fragment stage)"))
+        if r.outcome == "passed":
+            out.append(f"    framebuffer: {fmt_value(r.before)} -> {fmt_value(r.after)}")
+        else:
+            out.append(f"    {r.outcome}: the framebuffer keeps {fmt_value(r.before)}")
+        if r.depth_buffer is not None:
+            out.append(f"    depth buffer: {fmt_value(np.float32(r.depth_buffer[0]))} -> "
+                       f"{fmt_value(np.float32(r.depth_buffer[1]))}")
     out.append(f"final pixel = {fmt_value(h.final)} (rendered {fmt_value(h.rendered)})")
     for p in h.problems:
         out.append(f"!! {p}")
@@ -362,8 +376,11 @@ def history_json(h: PixelHistory) -> dict:
             "fragments": [{
                 "index": r.index, "draw": r.draw, "primitive": r.primitive, "cell": r.cell,
                 "face": r.face, "vertices": list(r.elements), "depth": fmt_scalar(r.depth),
-                "attrs": {k: v(a) for k, a in r.attrs.items()}, "rgba": v(r.rgba),
-                "kept": r.kept, "before": v(r.before), "after": v(r.after),
+                "attrs": {k: v(a) for k, a in r.attrs.items()},
+                "rgba": None if r.rgba is None else v(r.rgba),
+                "kept": r.kept, "outcome": r.outcome, "before": v(r.before), "after": v(r.after),
+                "depth_buffer": None if r.depth_buffer is None else
+                [fmt_scalar(np.float32(d)) for d in r.depth_buffer],
                 "trace": r.trace.to_json() if r.trace is not None else None}
                 for r in h.fragments]}
 

@@ -371,7 +371,8 @@ class Renderer:
                precision: str | None = None, batch_cells: int = DEFAULT_BATCH_CELLS,
                ordering: str = "auto", progress=None, engine: str = "numba",
                model_options: dict | None = None, edge_fix=False,
-               reference_tol: float = 1e-6, force=(), recentre="auto") -> RenderResult:
+               reference_tol: float = 1e-6, force=(), recentre="auto",
+               draw_observers=()) -> RenderResult:
         """Render one image. Parameters as :func:`render`."""
         if isinstance(force, str):
             force = (force,)
@@ -484,6 +485,8 @@ class Renderer:
         from gpuemu import Context
         depth_on = bool(setup.depth_test) or "depth_buffer" in forced
         ctx = Context(w, h, color=pth.color_format, depth=depth_on, engine=engine)
+        for o in draw_observers:
+            ctx.add_draw_observer(o)
         text, source = pth.vertex_program(setup)
         edge_params = {}
         if edge_fix:
@@ -791,6 +794,9 @@ def render(mesh=None, *, scalar: str | None = None, **kw) -> RenderResult:
         (default) where the mesh's offset from the origin would cost float32 positions more
         than 4 bits, ``"on"`` always, ``"off"`` never (the slides' model coordinates).
         ``stats["settings"]["origin"]`` says which origin was used.
+    draw_observers : sequence, optional
+        Draw observers (:mod:`gpuemu.pipeline.observers`) attached to the cell-projection
+        paths' context (``celproj debug-pixel`` records a pixel's history with one).
 
     Returns
     -------

@@ -162,3 +162,70 @@ def test_pixel_fragment_debugger_in_a_pseudo_terminal(mesh_file):
                        (b"s\n", [b"SampleMap r0, r5.str", b"pass 2 begins"]),
                        (b"quit\n", [])], timeout=120)
     assert b"fragment 0 at (32, 30)" in out
+
+
+def window_depth_at(mesh, camera, tri, x, y):
+    """float64 window depth of triangle ``tri`` (vertex rows) at the pixel centre: z is
+    linear in window coordinates (GL 1.4 eq. 3.7 for depth)."""
+    M, P = np.asarray(camera.modelview), np.asarray(camera.projection)
+    vx, vy, vw, vh = camera.viewport
+    clip = np.c_[mesh.points[tri], np.ones(3)] @ (P @ M).T
+    ndc = clip[:, :3] / clip[:, 3:]
+    win = np.c_[vx + (ndc[:, 0] + 1) * vw / 2, vy + (ndc[:, 1] + 1) * vh / 2, (ndc[:, 2] + 1) / 2]
+    a, b, c = win
+    T = np.array([[b[0] - a[0], c[0] - a[0]], [b[1] - a[1], c[1] - a[1]]])
+    u, v = np.linalg.solve(T, np.array([x + 0.5 - a[0], y + 0.5 - a[1]]))
+    return a[2] + u * (b[2] - a[2]) + v * (c[2] - a[2])
+
+
+def test_fragment_depth_is_the_window_depth_without_a_depth_buffer(history, mesh):
+    # the cell-projection models have no depth buffer; the depth is still the fragment's
+    assert history.settings["path"] in ("radeon8500", "geforce3")
+    for r in history.fragments:
+        tri = [v for k, v in enumerate(mesh.cells[r.cell]) if k != r.face]
+        want = window_depth_at(mesh, history.camera, tri, X, Y)
+        assert 0.05 < want < 0.95
+        # vertices snap to 1/256 pixel (8 subpixel bits): with |dz/dx| ~ 0.01 per pixel that
+        # moves z by up to ~4e-5; a depth of 0 (the defect this guards) is far outside
+        assert r.depth == pytest.approx(want, abs=5e-5)
+        assert r.depth_buffer is None
+
+
+@pytest.fixture(scope="module")
+def iso_history(mesh):
+    lo, hi = mesh.scalar_range
+    return pixel_history(20, 45, mesh, path="radeon8500", size=SIZE, model="iso",
+                         iso=[(lo + hi) / 2], table_size=16, progress=False)
+
+
+def test_alpha_and_depth_test_failures_are_reported(iso_history, mesh):
+    h = iso_history
+    assert h.problems == []
+    outcomes = [r.outcome for r in h.fragments]
+    assert "failed the alpha test" in outcomes and "failed the depth test" in outcomes
+    dmax = float((1 << 24) - 1)
+    for r in h.fragments:
+        # AlphaFunc(GREATER, 0.5) on an 8-bit buffer compares 8-bit values (GL 1.4 4.1.4)
+        passes_alpha = np.floor(float(r.rgba[3]) * 255 + 0.5) > np.floor(0.5 * 255 + 0.5)
+        zq = np.floor(r.depth * dmax + 0.5)
+        before, after = (np.round(np.float64(d) * dmax) for d in r.depth_buffer)
+        if not passes_alpha:
+            assert r.outcome == "failed the alpha test"
+        elif zq >= before:                                       # DepthFunc(LESS)
+            assert r.outcome == "failed the depth test"
+        else:
+            assert r.outcome == "passed" and after == zq
+        if r.outcome != "passed":
+            assert np.array_equal(r.before, r.after) and before == after
+        tri = [v for k, v in enumerate(mesh.cells[r.cell]) if k != r.face]
+        assert r.depth == pytest.approx(window_depth_at(mesh, h.camera, tri, 20, 45), abs=5e-5)
+
+
+def test_history_text_names_the_failed_test(iso_history):
+    from celproj.debug_pixel import format_history
+
+    text = format_history(iso_history)
+    assert "    failed the alpha test: the framebuffer keeps (" in text
+    assert "    failed the depth test: the framebuffer keeps (" in text
+    assert "    depth buffer: 1 -> " in text
+    assert "depth 0;" not in text
