@@ -20,7 +20,6 @@ files have row 0 at the top, so image row = height - 1 - y.
 """
 from __future__ import annotations
 
-import argparse
 import json
 import sys
 from dataclasses import dataclass, field

@@ -262,7 +262,7 @@ def _fragment_key(k: str):
     m = re.fullmatch(r"lod(\d)", t)
     if m:
         return ("lod", int(m.group(1)))
-    m = re.fullmatch(r"texture(\d)", t)
+    m = re.fullmatch(r"texture(\d+)", t)
     if m:
         return ("texture", int(m.group(1)))
     return None
@@ -424,8 +424,15 @@ def make_texture(where: str, texels, settings: dict | None = None):
     return tex
 
 
-def load_texture_spec(spec: str):
-    """``UNIT=SPEC`` of ``--texture`` -> (unit, Texture)."""
+#: Texture units of each program kind: the GeForce3's four texture shader stages and
+#: combiner texture registers, the Radeon 8500's six, and ARB_fragment_program's texture image
+#: units (MAX_TEXTURE_IMAGE_UNITS_ARB, 16 as gpuemu.Context).
+TEXTURE_UNITS = {"ts": 4, "rc": 4, "ts+rc": 4, "afs": 6, "arbfp": 16}
+
+
+def load_texture_spec(spec: str, units: int = 16, what_units: str = "texture units"):
+    """``UNIT=SPEC`` of ``--texture`` -> (unit, Texture); ``units`` is how many the program
+    has (``what_units`` names them in the error)."""
     from .. import gl
     from ..ts.mintex import make_min_texture
 
@@ -433,8 +440,8 @@ def load_texture_spec(spec: str):
     if not eq or not unit.strip().isdigit():
         raise UsageError(f"--texture {spec!r}: expected UNIT=SPEC, e.g. 0=min or 3=table.npz")
     u = int(unit)
-    if u > 5:
-        raise UsageError(f"--texture {spec!r}: texture units are 0..5")
+    if u >= units:
+        raise UsageError(f"--texture {spec!r}: {what_units} are 0..{units - 1}")
     what = what.strip()
     if what == "min" or what.startswith("min:"):
         parts = what.split(":")
@@ -484,7 +491,7 @@ def textures_from_arrays(path, arrays: dict) -> dict:
     sidecar = os.path.splitext(os.fspath(path))[0] + ".textures.json"
     settings = _read_json_object(sidecar) if os.path.isfile(sidecar) else {}
     for k, a in arrays.items():
-        m = re.fullmatch(r"texture(\d)", k.strip().lower())
+        m = re.fullmatch(r"texture(\d+)", k.strip().lower())
         if m:
             u = int(m.group(1))
             s = settings.get(str(u), {})

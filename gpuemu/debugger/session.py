@@ -189,8 +189,14 @@ def open_session(programs, inputs=None, params=None, textures=(), *, precision="
         s.fprm = inp.fragment_params(ppath, parr, loaded.kind)
         if ipath and ipath != "<given>":
             s.textures.update(inp.textures_from_arrays(ipath, iarr))
+        what = {"afs": "the ATI fragment shader's texture units",
+                "arbfp": "ARB fragment program texture image units"}.get(
+            loaded.kind, "the GeForce3's texture units")
+        units = inp.TEXTURE_UNITS[loaded.kind]
+        if loaded.kind == "arbfp":
+            units = loaded.objects["arbfp"].limits.max_texture_image_units
         for spec in textures:
-            u, tex = inp.load_texture_spec(spec)
+            u, tex = inp.load_texture_spec(spec, units, what)
             s.textures[u] = tex
         _fragment_warnings(s, warnings)
     s.warnings = list(warnings)

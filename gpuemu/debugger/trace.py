@@ -91,7 +91,12 @@ class Step:
     events : tuple of str
         Human-readable events (``"NaN produced in R5"``, ``"fragment killed"``, ...).
     flags : frozenset of str
-        ``"nan"``, ``"inf"``, ``"kill"``, ``"oor"`` (out-of-range relative read).
+        ``"nan"``, ``"inf"``, ``"kill"``, ``"oor"`` (out-of-range relative read),
+        ``"nancoord"`` (a texture lookup at a NaN coordinate).
+    point : tuple
+        The program point (``("vp", 12)``, ``("ts", 3)``, ``("rc", "stage", 0)``,
+        ``("afs", 1, "pair", 2)``, ...): the same in every lane's trace, where the step
+        numbers may differ (a combiner register load that changes nothing is left out).
     """
 
     index: int
@@ -104,6 +109,7 @@ class Step:
     details: tuple = ()
     events: tuple = ()
     flags: frozenset = frozenset()
+    point: tuple = ()
 
 
 @dataclass
@@ -125,6 +131,9 @@ class Trace:
         The program's results on this lane (name -> value).
     notes : list of str
         Facts about the run worth printing at the start (defaults used, precision, ...).
+    aliases : dict str -> str
+        Other names of registers (an ARB fragment program's ATTRIB/ALIAS names, bindings,
+        the canonical form's ``a0``, ``p1``, ``t2``) -> the name in :attr:`states`.
     """
 
     kind: str
@@ -135,6 +144,12 @@ class Trace:
     shown: tuple
     outputs: dict = field(default_factory=dict)
     notes: list = field(default_factory=list)
+    aliases: dict = field(default_factory=dict)
+
+    @property
+    def letters(self) -> str:
+        """Component letters of this program's registers (``xyzw`` or ``rgba``)."""
+        return "xyzw" if self.kind in ("vp", "vsp", "arbfp") else "rgba"
 
     def to_json(self) -> dict:
         """The whole trace as JSON-ready data (floats as their shortest decimal text)."""
@@ -153,7 +168,8 @@ class Trace:
                             for c in s.changes],
                 "reads": [[name, val(v)] for name, v in s.reads],
                 "details": [[name, val(v)] for name, v in s.details],
-                "events": list(s.events), "flags": sorted(s.flags)} for s in self.steps],
+                "events": list(s.events), "flags": sorted(s.flags),
+                "point": list(s.point)} for s in self.steps],
             "outputs": {k: val(v) for k, v in self.outputs.items()},
         }
 
@@ -267,7 +283,7 @@ def vertex_trace(loaded, inputs: dict, params, lane: int, n: int, *,
         steps.append(Step(r.step, "vp", lines, format_instruction(ins, prog.kind), src,
                           (Change(r.destination, before, after),),
                           tuple((name, v) for name, v in r.reads), (), tuple(events),
-                          frozenset(flags)))
+                          frozenset(flags), ("vp", r.step)))
     states = _states(initial, steps)
     # The registers each instruction read, from the state before it (relative reads through
     # A0.x as it was then; outside c[0..95] they read (0, 0, 0, 0), VP 2.14.1.3).
@@ -381,11 +397,24 @@ def _ts_steps(loaded, ts, fin, textures, lane, steps, initial):
             kill_done = True
             flags.add("kill")
             events.append(f"fragment killed by unit {u} ({st.operation})")
+        if "coords" in tr and "texel" in tr:
+            _nan_coord_event(np.asarray(tr["coords"])[0], np.asarray(tr["texel"])[0],
+                             "srq", events, flags)
         text = f"unit {u}: {st.operation}"
         steps.append(Step(len(steps), "ts", lines, text, src, tuple(changes), (),
-                          tuple(details), tuple(events), frozenset(flags)))
+                          tuple(details), tuple(events), frozenset(flags), ("ts", u)))
     rgba = {u: np.asarray(v, np.float32) for u, v in res.rgba.items()}
     return rgba, res.keep, res.depth
+
+
+def _nan_coord_event(coords, texel, letters, events, flags) -> None:
+    """Flag a texture lookup at a NaN coordinate (the filter then reads what the sampler
+    makes of NaN, not a NaN: nothing else would show it)."""
+    bad = [letters[c] for c in range(min(len(letters), len(coords))) if np.isnan(coords[c])]
+    if bad:
+        flags.add("nancoord")
+        events.append(f"NaN texture coordinate ({', '.join(bad)} of {fmt_value(coords)}): the "
+                      f"lookup reads {fmt_value(texel)}")
 
 
 def _final_pos(loaded):
@@ -428,7 +457,8 @@ def _rc_steps(loaded, rc, regs_in: dict, precision, const_over, steps, initial, 
             load_changes.append(Change(k, prev, val))
     if load_changes:
         steps.append(Step(len(steps), "rc", (), "combiner register load (clamp to [-1, 1]"
-                          + (", 9-bit" if hardware else "") + ")", "", tuple(load_changes)))
+                          + (", 9-bit" if hardware else "") + ")", "", tuple(load_changes),
+                          point=("rc", "load")))
     out, trace = rc.run(regs_in, precision=precision, engine="numpy", record=True,
                         constants=const_over)
     prev = {k: np.asarray(v[:, 0], np.float32) for k, v in loaded_regs.items()}
@@ -450,7 +480,7 @@ def _rc_steps(loaded, rc, regs_in: dict, precision, const_over, steps, initial, 
             ev, fl = _nan_inf_events("out", initial["out"], o)
             steps.append(Step(len(steps), "rc", lines, "final combiner: out.rgb = A*B + (1-A)*C "
                               "+ D, out.a = G", src, tuple(changes), (), tuple(details),
-                              tuple(ev), frozenset(fl)))
+                              tuple(ev), frozenset(fl), ("rc", "final")))
             continue
         s = entry["stage"]
         stage = rc.program.stages[s]
@@ -475,7 +505,8 @@ def _rc_steps(loaded, rc, regs_in: dict, precision, const_over, steps, initial, 
         details = [("const0", np.asarray(stc[s, 0], np.float32)),
                    ("const1", np.asarray(stc[s, 1], np.float32))]
         steps.append(Step(len(steps), "rc", lines, f"general combiner {s}: {desc}", src,
-                          tuple(changes), (), tuple(details), tuple(events), frozenset(flags)))
+                          tuple(changes), (), tuple(details), tuple(events), frozenset(flags),
+                          ("rc", "stage", s)))
     outputs["out"] = np.asarray(out[0], np.float32)
 
 
@@ -508,8 +539,8 @@ def _afs_steps(loaded, afs, fin, textures, prm, precision, cnd0, lane, steps, in
         initial[f"r{i}"] = np.zeros(4, np.float32)
     cur = {f"r{i}": regs[i, :, 0].copy() for i in range(air.NUM_REGISTERS)}
 
-    def diff(new, part_lines, text, src, details=(), extra_events=()):
-        changes, events, flags = [], list(extra_events), set()
+    def diff(new, part_lines, text, src, point, details=(), extra_events=(), extra_flags=()):
+        changes, events, flags = [], list(extra_events), set(extra_flags)
         for i in range(air.NUM_REGISTERS):
             v = new[i, :, 0].copy()
             if _changed(cur[f"r{i}"], v):
@@ -519,7 +550,7 @@ def _afs_steps(loaded, afs, fin, textures, prm, precision, cnd0, lane, steps, in
                 flags |= fl
                 cur[f"r{i}"] = v
         steps.append(Step(len(steps), "afs", part_lines, text, src, tuple(changes), (),
-                          tuple(details), tuple(events), frozenset(flags)))
+                          tuple(details), tuple(events), frozenset(flags), point))
 
     for pi, p in enumerate(afs.program.passes):
         new = np.zeros_like(regs)
@@ -534,29 +565,35 @@ def _afs_steps(loaded, afs, fin, textures, prm, precision, cnd0, lane, steps, in
             else:
                 v = route_coordinates(regs[r.src], r.swizzle)
             details = [("coords", v[:, 0].copy())]
+            events, flags = [], set()
             if r.op == "SampleMap":
                 if textures.get(r.dst) is None:
                     raise UsageError(f"SampleMap r{r.dst} samples texture unit {r.dst}, which has "
                                      f"no texture: give one with --texture {r.dst}=SPEC")
+                coords = v[:, 0].copy()
                 v = afs.sample_route(textures, r, v)
                 details.append(("texel (texenv RGBA)", v[:, 0].copy()))
+                dims = int(getattr(textures[r.dst], "dims", 3) or 3)
+                _nan_coord_event(coords, v[:, 0], "str"[:dims], events, flags)
             new[r.dst] = q(aops.range_clamp(v))
-            routed.append((r, details))
+            routed.append((r, details, events, flags))
         # At a pass boundary every register the routing does not write starts at 0 (undefined
         # in the spec; Mesa's choice, as the engines); the first route shows that reset.
         stepped = np.zeros_like(regs)
-        for k, (r, details) in enumerate(routed):
+        for k, (r, details, events, flags) in enumerate(routed):
             lines, src = _where(loaded, "afs", r.pos)
             stepped = stepped.copy()
             stepped[r.dst] = new[r.dst]
             src_txt = f"t{r.src}" if r.src_kind == "t" else f"r{r.src}"
             note = (f"pass {pi + 1} begins: registers its routing does not write are undefined "
                     f"(0 here, as in the engines)",) if pi > 0 and k == 0 else ()
-            diff(stepped, lines, f"{r.op} r{r.dst}, {src_txt}.{r.swizzle}", src, details, note)
+            diff(stepped, lines, f"{r.op} r{r.dst}, {src_txt}.{r.swizzle}", src,
+                 ("afs", pi, "route", k), details, tuple(events) + note, flags)
         if not routed and pi > 0:
-            diff(np.zeros_like(regs), (), f"pass {pi + 1} starts (registers are 0)", "")
+            diff(np.zeros_like(regs), (), f"pass {pi + 1} starts (registers are 0)", "",
+                 ("afs", pi, "start"))
         regs = new
-        for pair in p.pairs:
+        for k, pair in enumerate(p.pairs):
             op = pair.color or pair.alpha
             lines = []
             srcs = []
@@ -573,7 +610,7 @@ def _afs_steps(loaded, afs, fin, textures, prm, precision, cnd0, lane, steps, in
                 text = op.op
             regs = run_pass_interpreter(air.Pass((), (pair,)), None, regs, consts, col,
                                         hardware, cnd0)
-            diff(regs, tuple(lines), text, " | ".join(srcs))
+            diff(regs, tuple(lines), text, " | ".join(srcs), ("afs", pi, "pair", k))
     outputs["r0"] = regs[0, :, 0].copy()
 
 
@@ -590,12 +627,152 @@ def arbfp_inputs(fin: dict) -> dict:
     return out
 
 
+@dataclass(frozen=True)
+class ArbfpNames:
+    """What an ARB fragment program calls its registers, for the debugger.
+
+    Attributes
+    ----------
+    temps : tuple of str
+        The TEMP name of each temporary (``t<i>`` where the text is not at hand).
+    params : tuple of str
+        Each parameter vector's PARAM name (``name`` or ``name[k]`` for array entries), else its
+        binding (``program.env[6]``, ``{0.5, 0.5, 0.5, 0.5}``).
+    attribs : tuple of str
+        The attribute bindings (``fragment.position``).
+    aliases : dict str -> str
+        Every other name that means one of these registers: the program's ATTRIB, OUTPUT and
+        ALIAS names, the bindings, and the canonical form's generated ``a<i>``, ``p<i>``,
+        ``t<i>`` (where the program does not use those names itself).
+    """
+
+    temps: tuple
+    params: tuple
+    attribs: tuple
+    aliases: dict
+
+
+def arbfp_names(program) -> ArbfpNames:
+    """The register names of ``program`` (an :class:`gpuemu.arbfp.ir.Program`), read from its
+    declarations (the assembler's own symbol table, built again from ``program.text``)."""
+    from ..arbfp import ir as air
+
+    temps = [f"t{i}" for i in range(program.num_temps)]
+    params = [p.text() for p in program.params]
+    attribs = list(program.attribs)
+    declared = {}
+    try:
+        from ..arbfp.lexer import tokenize
+        from ..arbfp.parser import DEFAULT_LIMITS, _Parser
+        from ..diagnostics import DiagnosticSink
+
+        sink = DiagnosticSink(program.text, program.source)
+        p = _Parser(tokenize(program.text, sink), sink, DEFAULT_LIMITS)
+        p.program()
+        if (p.num_temps, tuple(p.attribs), tuple(p.params)) == \
+                (program.num_temps, program.attribs, program.params):
+            declared = dict(p.names)
+    except Exception:  # noqa: BLE001 - no text, or an assembler change: generated names only
+        declared = {}
+    aliases = {}
+    first = {}
+    for name, sym in declared.items():       # declaration order; ALIAS shares the symbol
+        key = (sym.kind, sym.value if not isinstance(sym.value, list) else tuple(sym.value))
+        if key in first:
+            aliases[name] = first[key]
+            continue
+        if sym.kind == "temp":
+            temps[sym.value] = name
+            first[key] = name
+        elif sym.kind == "param":
+            if params[sym.value] == program.params[sym.value].text():
+                params[sym.value] = name
+                first[key] = name
+            else:
+                aliases[name] = params[sym.value]
+        elif sym.kind == "array":
+            for k, idx in enumerate(sym.value):
+                if params[idx] == program.params[idx].text():
+                    params[idx] = f"{name}[{k}]"
+                else:
+                    aliases[f"{name}[{k}]"] = params[idx]
+            first[key] = name
+        elif sym.kind == "attrib":
+            aliases[name] = attribs[sym.value]
+            first[key] = attribs[sym.value]
+        elif sym.kind == "output":
+            aliases[name] = air.OUTPUT_NAMES[sym.value]
+            first[key] = air.OUTPUT_NAMES[sym.value]
+    # array names alone (``print arr`` is not one register), then the other spellings
+    for name, sym in declared.items():
+        if name in aliases and sym.kind == "array":
+            del aliases[name]
+    own = set(temps) | set(params) | set(attribs) | set(aliases) | set(air.OUTPUT_NAMES)
+    for i, p in enumerate(program.params):
+        if p.text() not in own:
+            aliases[p.text()] = params[i]
+    for prefix, names in (("t", temps), ("p", params), ("a", attribs)):
+        for i, name in enumerate(names):
+            if f"{prefix}{i}" not in own:
+                aliases[f"{prefix}{i}"] = name
+    return ArbfpNames(tuple(temps), tuple(params), tuple(attribs), aliases)
+
+
+_XYZW = "xyzw"
+
+
+def _arbfp_operand(s, names: ArbfpNames, scalar: bool) -> str:
+    from ..arbfp import ir as air
+
+    base = {"temp": names.temps, "param": names.params, "attrib": names.attribs}[s.file][s.index]
+    sw = s.swizzle
+    if sw == air.IDENTITY_SWIZZLE:
+        suffix = ".x" if scalar else ""
+    elif len(set(sw)) == 1:
+        suffix = "." + _XYZW[sw[0]]
+    else:
+        suffix = "." + "".join(_XYZW[c] for c in sw)
+    return ("-" if s.negate else "") + base + suffix
+
+
+def arbfp_text(ins, names: ArbfpNames) -> str:
+    """One instruction in canonical form with the program's own register names."""
+    from ..arbfp import ir as air
+
+    op = ins.opcode + ("_SAT" if ins.saturate else "")
+    if ins.opcode == "KIL":
+        return f"KIL {_arbfp_operand(ins.srcs[0], names, False)}"
+    d = ins.dst
+    dst = (names.temps[d.index] if d.file == "temp" else air.OUTPUT_NAMES[d.index]) + \
+        ("" if d.mask == "xyzw" else "." + d.mask)
+    if ins.opcode == "SWZ":
+        comps = []
+        for sel, neg in ins.ext_swizzle:
+            c = "0" if sel == air.SWZ_ZERO else ("1" if sel == air.SWZ_ONE else _XYZW[sel])
+            comps.append(("-" if neg else "") + c)
+        s0 = ins.srcs[0]
+        base = {"temp": names.temps, "param": names.params,
+                "attrib": names.attribs}[s0.file][s0.index]
+        return f"{op} {dst}, {base}, {','.join(comps)}"
+    scalar = ins.opcode in air.SCALAR_OPCODES or ins.opcode == "POW"
+    parts = [dst] + [_arbfp_operand(s, names, scalar) for s in ins.srcs]
+    if ins.unit is not None:
+        parts += [f"texture[{ins.unit}]", ins.target]
+    return f"{op} " + ", ".join(parts)
+
+
+#: Coordinate components a lookup reads, by target (TXP also divides by q, TXB adds w as the
+#: bias), after the source swizzle.
+_TARGET_COORDS = {"1D": (0,), "2D": (0, 1), "RECT": (0, 1), "3D": (0, 1, 2), "CUBE": (0, 1, 2)}
+
+
 def _arbfp_steps(loaded, fin, prm, textures, lane, steps, initial, outputs):
     from ..arbfp import ir as air
-    from ..arbfp.program import prepare_inputs
+    from ..arbfp.program import prepare_inputs, resolve_params
 
     fp = loaded.objects["arbfp"]
     prog = fp.program
+    names = arbfp_names(prog)
     inputs = arbfp_inputs(fin)
     lods = {u: np.asarray(v, np.float32) for u, v in fin["lods"].items()}
     records = fp.trace(inputs, textures, lane=lane, env=prm.get("env"), local=prm.get("local"),
@@ -603,8 +780,11 @@ def _arbfp_steps(loaded, fin, prm, textures, lane, steps, initial, outputs):
     attribs, _ = prepare_inputs(prog, inputs, fin["n"])
     for name, a in zip(prog.attribs, attribs):
         initial[name] = np.asarray(a[lane], np.float32)
-    for i in range(prog.num_temps):
-        initial[f"t{i}"] = np.zeros(4, np.float32)
+    params = resolve_params(prog, prm.get("env"), prm.get("local"), None, fp.limits)
+    for name, v in zip(names.params, params):
+        initial[name] = np.asarray(v, np.float32)
+    for name in names.temps:
+        initial[name] = np.zeros(4, np.float32)
     for name in air.OUTPUT_NAMES:
         initial[name] = np.zeros(4, np.float32)
     killed = False
@@ -613,43 +793,46 @@ def _arbfp_steps(loaded, fin, prm, textures, lane, steps, initial, outputs):
         ins = r.instruction
         lines, src = _where(loaded, "arbfp", ins.pos)
         changes, events, flags = [], [], set()
-        if r.destination:
-            before = np.asarray(cur[r.destination], np.float32)
+        dest = ""
+        if ins.dst is not None:
+            dest = names.temps[ins.dst.index] if ins.dst.file == "temp" else \
+                air.OUTPUT_NAMES[ins.dst.index]
+            before = np.asarray(cur[dest], np.float32)
             after = np.asarray(r.after, np.float32)
-            changes.append(Change(r.destination, before, after))
-            cur[r.destination] = after
+            changes.append(Change(dest, before, after))
+        reads = []
+        for s_ in ins.srcs:
+            key = {"temp": names.temps, "param": names.params,
+                   "attrib": names.attribs}[s_.file][s_.index]
+            reads.append((key, np.asarray(cur[key], np.float32)))
+        if ins.unit is not None:
+            coords = reads[0][1][list(ins.srcs[0].swizzle)]
+            comps = _TARGET_COORDS[ins.target] + ((3,) if ins.opcode in ("TXP", "TXB") else ())
+            bad = [_XYZW[c] for c in comps if np.isnan(coords[c])]
+            if bad:
+                flags.add("nancoord")
+                events.append(f"NaN texture coordinate ({', '.join(bad)} of "
+                              f"{fmt_value(coords)}): the lookup reads {fmt_value(r.after)}")
+        if dest:
+            cur[dest] = np.asarray(r.after, np.float32)
         if r.nan_produced:
             flags.add("nan")
-            events.append(f"NaN produced in {r.destination}")
+            events.append(f"NaN produced in {dest}")
         if r.inf_produced:
             flags.add("inf")
-            events.append(f"Inf produced in {r.destination}")
+            events.append(f"Inf produced in {dest}")
         if r.killed and not killed:
             killed = True
             flags.add("kill")
             events.append("fragment killed (KIL: a component < 0)")
-        # Reads from the state before the instruction (parameters are constants).
-        reads = []
-        for (label, value), s_ in zip(r.reads, ins.srcs):
-            key = f"t{s_.index}" if s_.file == "temp" else (
-                prog.attribs[s_.index] if s_.file == "attrib" else None)
-            reads.append((label, cur_before(key, steps, initial) if key else value))
-        steps.append(Step(len(steps), "arbfp", lines, r.text, src, tuple(changes),
-                          tuple(reads), (), tuple(events), frozenset(flags)))
+        steps.append(Step(len(steps), "arbfp", lines, arbfp_text(ins, names), src,
+                          tuple(changes), tuple(reads), (), tuple(events), frozenset(flags),
+                          ("arbfp", r.step)))
     outputs["result.color"] = cur["result.color"]
     if prog.writes_depth:
         outputs["result.depth"] = cur["result.depth"]
     outputs["keep"] = 0 if killed else 1
-
-
-def cur_before(key, steps, initial):
-    """A register's value before the step about to be appended to ``steps``."""
-    v = initial[key]
-    for st in steps:
-        for c in st.changes:
-            if c.name == key:
-                v = c.after
-    return v
+    return names
 
 
 def fragment_trace(loaded, fin: dict, prm: dict, textures: dict, lane: int, *,
@@ -704,12 +887,14 @@ def fragment_trace(loaded, fin: dict, prm: dict, textures: dict, lane: int, *,
             if k not in shown:
                 shown.append(k)
         shown += ["final_product", "color_sum", "out"]
+    aliases = {}
     if "arbfp" in loaded.objects:
-        _arbfp_steps(loaded, fin, prm, textures, lane, steps, initial, outputs)
+        names = _arbfp_steps(loaded, fin, prm, textures, lane, steps, initial, outputs)
         fp = loaded.objects["arbfp"].program
-        shown += list(fp.attribs) + [f"t{i}" for i in range(fp.num_temps)] + ["result.color"]
+        shown += list(names.attribs) + list(names.params) + list(names.temps) + ["result.color"]
         if fp.writes_depth:
             shown.append("result.depth")
+        aliases = dict(names.aliases)
     if "afs" in loaded.objects:
         _afs_steps(loaded, loaded.objects["afs"], fin, textures, prm, precision, cnd0, lane,
                    steps, initial, outputs)
@@ -719,13 +904,19 @@ def fragment_trace(loaded, fin: dict, prm: dict, textures: dict, lane: int, *,
             initial.setdefault(c.name, c.before)
     shown = [k for k in shown if k in initial]
     states = _states(initial, steps)
-    return Trace(kind, lane, n, steps, states, tuple(shown), outputs)
+    # The results are the registers as they end, the values 'print' shows there (after a
+    # texture shader, the combiners' register load converts tex0..tex3: those are shown).
+    for k in outputs:
+        if k in states[-1]:
+            outputs[k] = states[-1][k]
+    return Trace(kind, lane, n, steps, states, tuple(shown), outputs, aliases=aliases)
 
 
 # ------------------------------------------------------------------ names
 
 def resolve_register(trace: Trace, text: str) -> tuple:
-    """``"R3.x"``, ``"o[TEX0]"``, ``"A0.x"``, ``"tex0.rgb"`` -> (register name, components).
+    """``"R3.x"``, ``"o[TEX0]"``, ``"A0.x"``, ``"tex0.rgb"``, ``"cell.w"`` -> (register name,
+    components or None).
 
     Raises
     ------
@@ -734,10 +925,9 @@ def resolve_register(trace: Trace, text: str) -> tuple:
     """
     t = text.strip()
     names = trace.states[0]
-    if t in names or t.upper() == "A0.X" or t.upper() == "A0":
-        if t.upper() in ("A0.X", "A0") and "A0.x" in names:
-            return "A0.x", None
-        return t, None
+    key = _canonical(trace, t)
+    if key is not None:
+        return key, None
     base, comps = t, None
     if "." in t and not t.endswith("]"):
         base, _, suffix = t.rpartition(".")
@@ -757,13 +947,18 @@ def resolve_register(trace: Trace, text: str) -> tuple:
 
 
 def _canonical(trace, base):
+    """The name in ``trace.states`` of register ``base`` (as the user may write it), or None."""
     names = trace.states[0]
     if base in names:
         return base
+    if base in trace.aliases:
+        return trace.aliases[base]
     if trace.kind in ("vp", "vsp"):
         from ..vp import ir
 
         u = base.upper().replace(" ", "")
+        if u in ("A0.X", "A0") and "A0.x" in names:
+            return "A0.x"
         if u in names:
             return u
         if u.startswith("V[") and u.endswith("]"):
@@ -780,5 +975,7 @@ def _canonical(trace, base):
             name = f"c[{u[2:-1]}]"
             return name if name in names else None
         return None
+    if trace.kind == "arbfp":
+        return None              # the program's names are case-sensitive (ARBfp 3.11.2)
     low = base.lower()
     return low if low in names else None

@@ -3,6 +3,7 @@ from __future__ import annotations
 
 import io
 import pathlib
+import sys
 
 import numpy as np
 import pytest
@@ -147,3 +148,380 @@ def test_delete_removes_a_breakpoint(session):
     out, m = drive(session, f"b {ln}\nb\nd 1\nc\nq\n")
     assert f"1: break at" in out and "deleted 1" in out
     assert "end of program" in out and "breakpoint 1, before" not in out
+
+
+# ---------------------------------------------------------------- issue #15
+
+ARBFP = """!!ARBfp1.0
+# the ray caster's naming: TEMP and PARAM names, one parameter array, an ATTRIB and an ALIAS
+ATTRIB where = fragment.position;
+PARAM misc = program.env[6];
+PARAM pair[2] = { {1, 2, 3, 4}, program.local[1] };
+TEMP cell, lam;
+ALIAS cell2 = cell;
+TEX cell, fragment.texcoord[0], texture[10], 2D;
+MUL lam, cell, misc.y;
+ADD lam.x, lam.x, pair[1].z;
+MOV result.color, lam;
+END
+"""
+
+
+@pytest.fixture(scope="module")
+def arbfp_session(tmp_path_factory):
+    p = tmp_path_factory.mktemp("fp") / "names.fp"
+    p.write_text(ARBFP)
+    inputs = {"tex0": np.array([[0.25, 0.75, 0, 1], [np.nan, 0.5, 0, 1]]),
+              "position": np.array([[3.5, 4.5, 0.25, 1], [5.5, 6.5, 0.5, 1]])}
+    params = {"env[6]": [0, 2, 0, 0], "local[1]": [0, 0, 10, 0]}
+    return open_session([str(p)], inputs, params, ["10=min:4"])
+
+
+def test_arbfp_print_of_the_canonical_attribute_name_is_no_traceback(arbfp_session):
+    # 'a0' is how the canonical form names fragment.position (it used to raise KeyError)
+    out, m = drive(arbfp_session, "print a0\nprint where.xy\nquit\n")
+    assert "fragment.position = (3.5, 4.5, 0.25, 1)" in out
+    assert "fragment.position.xy = (3.5, 4.5)" in out and m.errors == 0
+
+
+def test_arbfp_sessions_use_the_programs_own_names_and_show_parameters(arbfp_session):
+    out, m = drive(arbfp_session, "step 2\nprint cell2 misc p0 program.env[6] pair[1] "
+                                  "pair[0].w\nregs\nprint t1\nquit\n")
+    assert "    lam: (0, 0, 0, 0) -> (" in out and "t1:" not in out.split("> print")[0]
+    assert "misc = (0, 2, 0, 0)" in out and "pair[1] = (0, 0, 10, 0)" in out
+    assert "pair[0].w = 4\n" in out
+    printed = out.split("> print cell2")[1].split("> regs")[0]
+    assert printed.count("misc = (0, 2, 0, 0)") == 3  # misc, p0 (its canonical name), binding
+    assert "cell = (" in out.split("> regs")[0]        # the ALIAS prints its register
+    regs = out.split("> regs")[1].split("> print t1")[0]
+    for name in ("fragment.position", "misc", "pair[0]", "pair[1]", "cell", "lam"):
+        assert f"\n{name} " in regs, name
+    assert "lam = (" in out.split("> print t1")[1]      # t1, the canonical name, is lam
+    # the canonical instruction uses those names too: no '= MUL t1, t0, p0.y' line
+    assert "= MUL" not in out and m.errors == 0
+
+
+def test_texture_units_beyond_5_for_fragment_programs(arbfp_session, tmp_path):
+    assert 10 in arbfp_session.textures
+    p = tmp_path / "names.fp"
+    p.write_text(ARBFP)
+    from gpuemu.debugger import UsageError
+    with pytest.raises(UsageError, match="texture image units are 0..15"):
+        open_session([str(p)], None, None, ["16=min"])
+    with pytest.raises(UsageError, match="texture units are 0..5"):
+        open_session([str(PROG / "cellproj_radeon8500.afs")], str(DATA / "fragments.npz"), None,
+                     ["6=min"])
+
+
+def test_nan_texture_coordinate_is_flagged_and_stops_break_nan(arbfp_session):
+    out, m = drive(arbfp_session, "break nan\ncontinue\nquit\n", lane=1)
+    assert "!! NaN texture coordinate (x of (nan, 0.5, 0, 1)): the lookup reads" in out
+    assert "stopped: NaN texture coordinate at [0]" in out
+    out0, _ = drive(arbfp_session, "break nan\ncontinue\nquit\n", lane=0)
+    assert "NaN texture coordinate" not in out0 and "end of program" in out0
+
+
+def test_nan_texture_coordinate_of_a_texture_shader_stage():
+    inputs = {"tex0": np.array([[0.3, np.nan, 0.2, 1.0]]), "tex1": np.zeros((1, 4)),
+              "tex2": np.zeros((1, 4)), "tex3": np.zeros((1, 4))}
+    s = open_session([str(PROG / "cellproj_geforce3.ts")], inputs, None,
+                     ["0=min:16", f"3={DATA / 'table.npz'}"])
+    t = s.trace(0)
+    assert "nancoord" in t.steps[0].flags
+    assert t.steps[0].events[0].startswith("NaN texture coordinate (r of (0.3, nan, 0.2))")
+
+
+def line_after_first_change(trace):
+    """(k, register) of the first step that changes a register no earlier step changed."""
+    for k, st in enumerate(trace.steps[:-1]):
+        for c in st.changes:
+            if not isinstance(c.before, int) and not np.array_equal(c.before, c.after):
+                return k, c.name
+    raise AssertionError("no change")
+
+
+def test_breakpoint_right_after_a_watchpoint_stop_is_hit(session):
+    t = session.trace(0)
+    k, reg = line_after_first_change(t)
+    line = t.steps[k + 1].lines[0][1]
+    out, m = drive(session, f"watch {reg}\nbreak {line}\ncontinue\ncontinue\nquit\n")
+    first, second = out.split("> continue")[1:3]
+    assert f"watchpoint 1: {reg}:" in first
+    assert f"breakpoint 2, before [{k + 1}]" in first      # reported where it stopped
+    # the next continue executes that instruction (it was hit) and goes on
+    assert f"[{k + 1}]" not in second.split("\n")[1] or "breakpoint" not in second
+    assert m.errors == 0
+
+
+def test_continue_stops_at_a_breakpoint_after_a_step_onto_it(session):
+    t = session.trace(0)
+    line = t.steps[3].lines[0][1]
+    out, m = drive(session, f"break {line}\nstep 3\ncontinue\nquit\n")
+    assert "breakpoint 1, before [3]" in out.split("> continue")[0]
+    assert "end of program" in out.split("> continue")[1]
+
+
+RC = """!!RC1.0
+{ rgb { spare0 = tex0 * col0; } }
+out.rgb = spare0;
+out.a = col0.a;
+"""
+
+
+def test_lane_switch_keeps_the_program_point_not_the_step_number(tmp_path):
+    ts, rc = tmp_path / "pass.ts", tmp_path / "two.rc"
+    ts.write_text("!!TS1.0\npass_through();\n")
+    rc.write_text(RC)
+    # In hardware precision the combiners' register load rounds tex0 to 8 bits: lane 0's
+    # (0.3, 0.6, 0.9) changes, so its trace has a load step; lane 1's (0, 1, 0) does not.
+    s = open_session([str(ts), str(rc)],
+                     {"tex0": np.array([[0.3, 0.6, 0.9, 1], [0, 1, 0, 1.0]]),
+                      "col0": np.array([[1, 1, 1, 1], [1, 1, 1, 1.0]])}, precision="hardware")
+    t0, t1 = s.trace(0), s.trace(1)
+    assert len(t0.steps) == len(t1.steps) + 1 and t0.steps[1].point == ("rc", "load")
+    out, m = drive(s, "step 2\nlane 1\nquit\n", lane=0)
+    after = out.split("> lane 1")[1]
+    assert "lane 1: 1 of 3 steps done" in after
+    assert "next: [1] " in after and "spare0 = tex0 * col0" in after
+    assert m.trace.steps[m.pos].point == ("rc", "stage", 0)
+    out, m = drive(s, "step\nlane 0\nquit\n", lane=1)
+    # before general combiner 0 in lane 0 is after its register load
+    assert m.pos == 2 and m.trace.steps[2].point == ("rc", "stage", 0)
+    out, m = drive(s, "step 3\nlane 0\nquit\n", lane=1)
+    assert m.pos == 4 and "at the end" in out
+
+
+def test_results_and_print_agree_on_the_combiner_registers():
+    s = open_session([str(PROG / "cellproj_geforce3.ts"), str(PROG / "cellproj_geforce3.rc")],
+                     str(DATA / "fragments.npz"), None, ["0=min:16", f"3={DATA / 'table.npz'}"],
+                     precision="hardware")
+    out, m = drive(s, "continue\nprint tex3 tex0\nquit\n")
+    results = dict(l.strip().split(" = ") for l in out.split("results:")[1].split("> print")[0]
+                   .strip().splitlines())
+    printed = dict(l.split(" = ") for l in out.split("> print")[1].strip().splitlines()[1:3])
+    assert results["tex3"] == printed["tex3"] and results["tex0"] == printed["tex0"]
+    # and they are the texture shader's result after the 9-bit register load
+    ts = m.trace.steps[3].changes[0].after
+    want = np.round(np.clip(ts.astype(np.float64), -1, 1) * 255) / 255
+    got = np.array([float(x) for x in results["tex3"].strip("()").split(", ")])
+    assert np.allclose(got, want, atol=1e-7)
+
+
+class _Interrupting(io.StringIO):
+    """Standard input on which the first read is a Ctrl-C."""
+
+    def __init__(self, text):
+        super().__init__(text)
+        self.hit = False
+
+    def readline(self, *a):
+        if not self.hit:
+            self.hit = True
+            raise KeyboardInterrupt
+        return super().readline(*a)
+
+
+def test_ctrl_c_at_the_prompt_does_not_leave(session):
+    out = io.StringIO()
+    m = Monitor(session.trace(0), session.trace, "test", stdin=_Interrupting("step\nquit\n"),
+                stdout=out, batch=True)
+    try:
+        m.cmdloop()
+    except KeyboardInterrupt:
+        pytest.fail("Ctrl-C at the prompt left the debugger")
+    assert "interrupted (type 'quit' to leave)" in out.getvalue()
+    assert m.pos == 1                              # the step after the Ctrl-C ran
+
+
+def test_ctrl_c_interrupts_continue(session, monkeypatch):
+    calls = []
+    real = Monitor._watch_hits
+
+    def slow(self, k):
+        calls.append(k)
+        if len(calls) == 5:
+            raise KeyboardInterrupt
+        return real(self, k)
+
+    monkeypatch.setattr(Monitor, "_watch_hits", slow)
+    try:
+        out, m = drive(session, "continue\nprint A0.x\nquit\n")
+    except KeyboardInterrupt:
+        pytest.fail("Ctrl-C during continue left the debugger")
+    assert "interrupted after [4]" in out and "next: [5]" in out
+    assert m.pos == 5 and "A0.x = " in out and "end of program" not in out
+
+
+def test_changed_components_are_marked(session):
+    tex0 = np.load(DATA / "cellproj_tet.npz")["TEX0"]
+    lane = int(np.flatnonzero((tex0[:, 0] != 0) & (tex0[:, 1] != 0))[0])
+    out, m = drive(session, "step\nquit\n", lane=lane)
+    assert "    R4: (0, 0, 0, 0) -> (" in out and ")  [.xy]" in out       # MUL R4.xy
+    out, m = drive(session, "step\nquit\n", lane=2)                       # TEX0.xy = 0
+    assert "    R4: (0, 0, 0, 0) -> (0, 0, 0, 0)  [unchanged]" in out
+    # on a terminal the changed components are highlighted, the others not
+    buf = io.StringIO()
+    m = Monitor(session.trace(lane), None, "", stdin=io.StringIO("step\nquit\n"), stdout=buf,
+                batch=True, color=True)
+    m.cmdloop()
+    line = next(l for l in buf.getvalue().splitlines() if l.startswith("    R4:"))
+    after = line.split(" -> ")[1]
+    assert after.count("\033[1;33m") == 2 and after.endswith("0, 0)  [.xy]")
+
+
+def test_conditional_breakpoints(session):
+    ln = line_of("", "ARL A0.x")
+    idx = np.load(DATA / "cellproj_tet.npz")["TEX0"][:, 2]
+    lanes = [k for k in range(12) if idx[k] >= 1.5]
+    assert lanes and len(lanes) < 12
+    for lane in range(12):
+        out, m = drive(session, f"break {ln} if v[TEX0].z > 1.5\ncontinue\nquit\n", lane=lane)
+        hit = "breakpoint 1, before" in out
+        assert hit == (lane in lanes), lane
+    out, m = drive(session, f"break {ln} if v[TEX0].z > 1.5\nbreak\ncondition 1\nbreak\n"
+                            f"condition 1 abs(v[TEX0].z - 1) < 0.25\nbreak\nquit\n")
+    assert f"break at {PROG / 'cellproj.vp'}:{ln} if v[TEX0].z > 1.5" in out
+    assert out.count(f"1: break at {PROG / 'cellproj.vp'}:{ln}\n") == 2
+    assert f":{ln} if abs(v[TEX0].z - 1) < 0.25" in out
+    out, m = drive(session, f"break {ln} if R99.x < 0\nbreak {ln} if R3 < 0\nbreak {ln} if\n"
+                            f"break {ln} if (R3.x\ncondition 7 R3.x\nquit\n")
+    assert "error: break: no register 'R99' in this program" in out
+    assert "error: break: the condition must be one number, not 4 components" in out
+    assert "error: break: 'if' needs a condition" in out
+    assert "error: break: expected ')'" in out
+    assert "error: condition: no breakpoint 7" in out
+    assert m.errors == 5 and not m.points
+
+
+def test_reverse_continue(session):
+    ln = line_of("", "RCP R3.z, R3.z;")
+    out, m = drive(session, "continue\nwatch A0.x\nreverse-continue\nprint A0.x\nrc\n"
+                            f"delete all\nbreak {ln}\ncontinue\nrc\nquit\n", lane=11)
+    parts = out.split("\n> ")
+    rc1 = next(p for p in parts if p.startswith("reverse-continue"))
+    assert "before [" in rc1 and "ARL A0.x" in rc1 and "watchpoint 1: A0.x changes here: 0 -> 2" in rc1
+    assert "A0.x = 0" in out                       # before the ARL
+    rc2 = [p for p in parts if p.startswith("rc")][0]
+    assert "at the start (" in rc2
+    rc3 = [p for p in parts if p.startswith("rc")][1]
+    assert "at the start" in rc3                   # the breakpoint at [4] is where it started
+    out, m = drive(session, f"break {ln}\ncontinue\nstep 3\nrc\nquit\n")
+    assert out.split("> rc")[1].startswith("\nbreakpoint 1, before [4]")
+    assert m.pos == 4
+
+
+def test_reverse_continue_stops_before_the_nan():
+    names = [str(PROG / f"listing_{n}.vpfrag") for n in
+             ("reconstruct_normal", "compute_ray_parameter", "overwrite_negatives")]
+    s = open_session(names, str(DATA / "cellproj_tet.npz"), str(DATA / "cellproj_parallel.json"))
+    tex0 = np.load(DATA / "cellproj_tet.npz")["TEX0"]
+    lane = int(np.flatnonzero(np.abs(tex0[:, 0]) < 1e-7)[0])
+    out, m = drive(s, "continue\nbreak nan\nrc\nprint R5\nquit\n", lane=lane)
+    assert "stopped: NaN produced by [12]" in out and m.pos == 12
+    assert "R5 = (-inf, -inf, -inf, -inf)" in out
+
+
+def test_print_expressions(session):
+    t = session.trace(3)
+    end = t.states[-1]
+    out, m = drive(session, "continue\nprint R3.z * R3.z, -R3.x, (1 + 2) * 3, 1 / 0, -0\n"
+                            "print dot(R3, R3), min(R3.x, R3.y, 0.5), R3.z < 100, R3 * 2\n"
+                            "print R3 R6.x\nprint sqrt(R3.z) >= 0, isnan(0 / 0), A0.x + 1\n"
+                            "quit\n", lane=3)
+    vals = dict(l.split(" = ", 1) for l in out.splitlines() if " = " in l and not
+                l.startswith(("    ", ">", "next")))
+    r3 = end["R3"]
+    assert vals["R3.z * R3.z"] == fmt(np.float32(r3[2] * r3[2]))
+    assert vals["-R3.x"] == fmt(-r3[0])
+    assert vals["(1 + 2) * 3"] == "9" and vals["1 / 0"] == "inf" and vals["-0"] == "-0"
+    acc = np.float32(0)
+    for x in r3:
+        acc = np.float32(acc + np.float32(x * x))
+    assert vals["dot(R3, R3)"] == fmt(acc)
+    assert vals["min(R3.x, R3.y, 0.5)"] == fmt(min(r3[0], r3[1], np.float32(0.5)))
+    assert vals["R3.z < 100"] == ("1" if r3[2] < 100 else "0")
+    assert vals["R3 * 2"] == "(" + ", ".join(fmt(x * np.float32(2)) for x in r3) + ")"
+    assert vals["R3"] == "(" + ", ".join(fmt(x) for x in r3) + ")" and "R6.x" in vals
+    assert vals["isnan(0 / 0)"] == "1" and vals["A0.x + 1"] == fmt(np.float32(end["A0.x"] + 1))
+    assert m.errors == 0
+
+
+def fmt(x):
+    from gpuemu.debugger import fmt_scalar
+
+    return fmt_scalar(np.float32(x))
+
+
+def test_print_expression_errors_and_no_python_eval(session):
+    out, m = drive(session, "print R3 +\nprint (R3.x\nprint R3 + R3.xy\n"
+                            "print __import__('os').system('echo hi')\nprint 3 $ 4\n"
+                            "print dot(R3)\nquit\n")
+    assert "error: print: the expression ends too early (column 5 of 'R3 +')" in out
+    assert "error: print: expected ')' (column 6 of '(R3.x')" in out
+    assert "error: print: a 4-component value and a 2-component one do not combine" in out
+    assert "error: print: unexpected \"'\" (column 12 of" in out and "\nhi\n" not in out
+    assert "error: print: unexpected '$'" in out
+    assert "error: print: dot takes 2 arguments, got 1" in out
+    assert m.errors == 6
+
+
+def _terminal_session(argv, exchanges, timeout=60.0):
+    """Run ``argv`` as the session leader of a new pseudo-terminal (so Ctrl-C, byte 3, is a
+    SIGINT to it, as in a shell); for each (keys, expected) send keys after the prompt and
+    require the expected bytes in the reply. Returns (transcript, exit status)."""
+    import os
+    import pty
+    import select
+    import time
+
+    pid, fd = pty.fork()
+    if pid == 0:                                            # pragma: no cover - the child
+        os.chdir(str(PROG.parents[1]))
+        os.execvpe(argv[0], argv, dict(os.environ, PYTHONUNBUFFERED="1", TERM="dumb"))
+
+    def until(marker):
+        buf, end = b"", time.monotonic() + timeout
+        while marker not in buf:
+            left = end - time.monotonic()
+            assert left > 0, (marker, buf[-2000:])
+            r, _, _ = select.select([fd], [], [], left)
+            if r:
+                try:
+                    chunk = os.read(fd, 4096)
+                except OSError:
+                    break
+                if not chunk:
+                    break
+                buf += chunk
+        return buf
+
+    transcript = b""
+    try:
+        transcript += until(b"(gpuemu) ")
+        for keys, expected in exchanges:
+            os.write(fd, keys)
+            got = until(b"(gpuemu) ") if expected else b""
+            transcript += got
+            for e in expected:
+                assert e in got, (e, got[-2000:])
+        _, status = os.waitpid(pid, 0)
+    finally:
+        try:
+            os.kill(pid, 9)
+            os.waitpid(pid, 0)
+        except (ProcessLookupError, ChildProcessError):
+            pass
+        os.close(fd)
+    return transcript, os.waitstatus_to_exitcode(status)
+
+
+@pytest.mark.skipif(sys.platform == "win32", reason="needs a POSIX pseudo-terminal")
+def test_ctrl_c_in_a_terminal_keeps_the_session():
+    out, code = _terminal_session(
+        [sys.executable, "-m", "gpuemu.cli", "debug", str(PROG / "cellproj.vp"), "--inputs",
+         str(DATA / "cellproj_tet.npz"), "--params", str(DATA / "cellproj_params.json")],
+        [(b"\x03", [b"interrupted (type 'quit' to leave)"]),
+         (b"s\n", [b"MUL R4.xy, v[TEX0], v[TEX0];"]),
+         (b"p R4.x + 1\n", [b"R4.x + 1 = "]),
+         (b"quit\n", [])])
+    assert b"Traceback" not in out and code == 0

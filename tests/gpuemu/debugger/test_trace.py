@@ -215,5 +215,5 @@ def test_arb_fragment_program_trace_matches_the_engines(tmp_path):
     assert not any("kill" in st.flags for st in t1.steps) and t1.outputs["keep"] == 1
     # u = texel / 2, then u.x -= primary.x (reads come from the state before each step)
     sub = t0.steps[2]
-    assert sub.reads[0] == ("t1", sub.changes[0].before)
+    assert sub.reads[0] == ("u", sub.changes[0].before)       # the TEMP name, not t1
     assert sub.changes[0].after[0] == np.float32(sub.changes[0].before[0] - np.float32(0.4))
