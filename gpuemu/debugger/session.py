@@ -225,7 +225,8 @@ def _fragment_warnings(s: Session, warnings) -> None:
             if f"color{k}" in used_colors and k not in fin["colors"]:
                 warnings.warn(f"the program reads color{k}, which the inputs do not give; using 0")
     if "arbfp" in objs:
-        for u in objs["arbfp"].texture_units:
+        # texture_units also holds the coordinate sets read: only the image units sampled count
+        for u in sorted(objs["arbfp"].program.texture_targets):
             if u not in s.textures:
                 warnings.warn(f"the program samples texture image unit {u}, which has no "
                               f"texture; it reads (0, 0, 0, 1) (ARB_fragment_program 3.11.6)")

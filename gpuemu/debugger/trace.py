@@ -399,7 +399,7 @@ def _ts_steps(loaded, ts, fin, textures, lane, steps, initial):
             events.append(f"fragment killed by unit {u} ({st.operation})")
         if "coords" in tr and "texel" in tr:
             _nan_coord_event(np.asarray(tr["coords"])[0], np.asarray(tr["texel"])[0],
-                             "srq", events, flags)
+                             "str", events, flags)
         text = f"unit {u}: {st.operation}"
         steps.append(Step(len(steps), "ts", lines, text, src, tuple(changes), (),
                           tuple(details), tuple(events), frozenset(flags), ("ts", u)))

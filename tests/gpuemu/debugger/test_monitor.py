@@ -228,7 +228,7 @@ def test_nan_texture_coordinate_of_a_texture_shader_stage():
                      ["0=min:16", f"3={DATA / 'table.npz'}"])
     t = s.trace(0)
     assert "nancoord" in t.steps[0].flags
-    assert t.steps[0].events[0].startswith("NaN texture coordinate (r of (0.3, nan, 0.2))")
+    assert t.steps[0].events[0].startswith("NaN texture coordinate (t of (0.3, nan, 0.2))")
 
 
 def line_after_first_change(trace):
@@ -525,3 +525,11 @@ def test_ctrl_c_in_a_terminal_keeps_the_session():
          (b"p R4.x + 1\n", [b"R4.x + 1 = "]),
          (b"quit\n", [])])
     assert b"Traceback" not in out and code == 0
+
+
+def test_arbfp_warns_only_about_the_image_units_it_samples():
+    s = open_session([str(PROG.parent / "kraus2002" / "enter_cell.fp")],
+                     str(DATA / "enter_cell.json"), str(DATA / "enter_cell_params.json"))
+    units = sorted(int(w.split("texture image unit ")[1].split(",")[0]) for w in s.warnings
+                   if "texture image unit" in w)
+    assert units == [4, 5, 6, 7]          # TEX ... texture[4..7]; texcoord[0], [1] are no units

@@ -6,7 +6,11 @@
 of programs/weiler2002/README.md (planes stored with n_z >= 0); ``cellproj_params.json``: the
 parameters of cellproj.vp for an orthographic view along -z (c[12] = (0, 0, 1)), D = 2;
 ``cellproj_parallel.json``: the same with the view direction in the plane of a face
-(c[12] = that face's in-plane direction), which gives the slides' NaN.
+(c[12] = that face's in-plane direction), which gives the slides' NaN;
+``enter_cell.json`` / ``enter_cell_params.json``: one fragment of the ray caster's
+programs/kraus2002/enter_cell.fp (a boundary face z = 0.5 of cell (3, 1), face 2) and its
+program.env[6] (opacity threshold, BIG, eps, stuck flag); with no ray textures bound, the ray
+direction reads (0, 0, 0, 1) and the face is parallel to it.
 """
 from __future__ import annotations
 
@@ -58,6 +62,15 @@ def main():
     # Face 2 (opposite vertex 2) is the plane y = 0 with normal (0, -1, 0), stored as (0, 1, 0):
     # a view direction (1, 0, 0) lies in it, so n . c[12] = 0.
     (HERE / "cellproj_parallel.json").write_text(json.dumps(params([1, 0, 0]), indent=1) + "\n")
+    enter_cell()
+
+
+def enter_cell():
+    (HERE / "enter_cell.json").write_text(json.dumps(
+        {"position": [[10.5, 20.5, 0.5, 1]], "tex0": [[3, 1, 2, 1]], "tex1": [[0, 0, 1, 0.5]]},
+        indent=1) + "\n")
+    (HERE / "enter_cell_params.json").write_text(json.dumps(
+        {"env[6]": [0.99, 1e30, 1e-4, -3]}, indent=1) + "\n")
 
 
 if __name__ == "__main__":
