@@ -86,7 +86,12 @@ def test_fragment_chain_trace_matches_the_engines():
         for lane in range(s.n):
             t = s.trace(lane)
             assert np.array_equal(bits(t.outputs["out"]), bits(run["out"][lane]))
-            assert np.array_equal(bits(t.outputs["tex3"]), bits(run["tex3"][lane]))
+            # the texture shader's result is unit 3's step; the results show tex3 after the
+            # combiners' register load (float precision: a clamp to [-1, 1])
+            ts3 = next(st for st in t.steps if st.point == ("ts", 3)).changes[0].after
+            assert np.array_equal(bits(ts3), bits(run["tex3"][lane]))
+            assert np.array_equal(bits(t.outputs["tex3"]),
+                                  bits(np.clip(run["tex3"][lane], -1, 1)))
 
 
 def test_texture_shader_stage_values_are_the_dot_products():
