@@ -479,6 +479,10 @@ def debug_pixel_command(args, out=None, err=None, stdin=None) -> int:
                  f"fragment {rec.index}'s triangle (cell {rec.cell}, face {rec.face})")
     else:
         sess = rec.session
+        if rec.rgba is None:
+            print(f"celproj debug-pixel: error: fragment {rec.index} was never shaded "
+                  f"({rec.outcome})", file=err)
+            return 2
         if sess is None:
             print(f"celproj debug-pixel: error: the {h.settings.get('path')} path's fragment stage "
                   f"is not a program (nothing to step through); its inputs and colour are in the "

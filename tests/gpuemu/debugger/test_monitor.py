@@ -399,7 +399,8 @@ def test_reverse_continue(session):
                             f"delete all\nbreak {ln}\ncontinue\nrc\nquit\n", lane=11)
     parts = out.split("\n> ")
     rc1 = next(p for p in parts if p.startswith("reverse-continue"))
-    assert "before [" in rc1 and "ARL A0.x" in rc1 and "watchpoint 1: A0.x changes here: 0 -> 2" in rc1
+    assert "before [" in rc1 and "ARL A0.x" in rc1
+    assert "watchpoint 1: A0.x changes here: 0 -> 2" in rc1
     assert "A0.x = 0" in out                       # before the ARL
     rc2 = [p for p in parts if p.startswith("rc")][0]
     assert "at the start (" in rc2

@@ -106,7 +106,7 @@ def test_outcomes_and_the_pixel_before_and_after():
     x, y = 2, 5
     chain = []
     for r in ops:
-        rast = [rr for rr in (rec for k, rec in log.records if k == "raster") if rr.draw == r.draw][0]
+        rast = [rec for k, rec in log.records if k == "raster" and rec.draw == r.draw][0]
         at = np.flatnonzero((rast.fragments.x[r.index] == x) & (rast.fragments.y[r.index] == y))
         chain += [(r.color_before[i], r.color_after[i]) for i in at]
     for (_, a), (b, _) in zip(chain, chain[1:]):
@@ -147,7 +147,7 @@ def test_pixels_restrict_the_outcome_record_exactly():
     for rast, r in zip(rasts, [r for k, r in alone.records if k == "ops"]):
         assert set(zip(rast.fragments.x[r.index], rast.fragments.y[r.index])) <= {(12, 1)}
         seen += r.index.size
-        ref = [rr for rr in (x for k, x in everything.records if k == "ops") if rr.draw == r.draw][0]
+        ref = [x for k, x in everything.records if k == "ops" and x.draw == r.draw][0]
         pos = np.searchsorted(ref.index, r.index)
         assert np.array_equal(ref.outcome[pos], r.outcome)
         assert np.array_equal(ref.color_after[pos], r.color_after)
