@@ -300,7 +300,8 @@ class DrawObservation:
 
         index = self._selected                          # rasterized positions, in order
         k_total = index.size
-        # where each recorded fragment is in the shaded batch (-1: removed before shading)
+        # where each recorded fragment is in the shaded batch (``shaded`` False: the early
+        # depth test removed it before shading)
         si = self._shaded_index
         if si.size:
             spos = np.minimum(np.searchsorted(si, index), si.size - 1)

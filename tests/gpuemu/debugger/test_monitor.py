@@ -466,29 +466,40 @@ def test_print_expression_errors_and_no_python_eval(session):
     assert m.errors == 6
 
 
-def _terminal_session(argv, exchanges, timeout=60.0):
-    """Run ``argv`` as the session leader of a new pseudo-terminal (so Ctrl-C, byte 3, is a
-    SIGINT to it, as in a shell); for each (keys, expected) send keys after the prompt and
-    require the expected bytes in the reply. Returns (transcript, exit status)."""
+#: Run as a session leader (start_new_session), this opens its standard input's terminal, which
+#: makes it the controlling terminal, then becomes the program: so Ctrl-C (byte 3) on the
+#: terminal is a SIGINT to the program, as in a shell. (Python code between fork and exec in a
+#: process with threads, as pty.fork needs, could hang; this runs after the exec.)
+_CTTY = ("import os, sys; os.close(os.open(os.ttyname(0), os.O_RDWR)); "
+         "os.execv(sys.argv[1], sys.argv[1:])")
+
+
+def _terminal_session(argv, exchanges, timeout=120.0):
+    """Run ``argv`` in a new pseudo-terminal that is its controlling terminal; for each
+    (keys, expected) send keys after the prompt and require the expected bytes in the reply.
+    Returns (transcript, exit status)."""
     import os
     import pty
     import select
+    import subprocess
     import time
 
-    pid, fd = pty.fork()
-    if pid == 0:                                            # pragma: no cover - the child
-        os.chdir(str(PROG.parents[1]))
-        os.execvpe(argv[0], argv, dict(os.environ, PYTHONUNBUFFERED="1", TERM="dumb"))
+    master, slave = pty.openpty()
+    proc = subprocess.Popen([sys.executable, "-c", _CTTY, *argv], stdin=slave, stdout=slave,
+                            stderr=slave, start_new_session=True, close_fds=True,
+                            cwd=str(PROG.parents[1]),
+                            env=dict(os.environ, PYTHONUNBUFFERED="1", TERM="dumb"))
+    os.close(slave)
 
     def until(marker):
         buf, end = b"", time.monotonic() + timeout
         while marker not in buf:
             left = end - time.monotonic()
             assert left > 0, (marker, buf[-2000:])
-            r, _, _ = select.select([fd], [], [], left)
+            r, _, _ = select.select([master], [], [], left)
             if r:
                 try:
-                    chunk = os.read(fd, 4096)
+                    chunk = os.read(master, 4096)
                 except OSError:
                     break
                 if not chunk:
@@ -500,20 +511,18 @@ def _terminal_session(argv, exchanges, timeout=60.0):
     try:
         transcript += until(b"(gpuemu) ")
         for keys, expected in exchanges:
-            os.write(fd, keys)
+            os.write(master, keys)
             got = until(b"(gpuemu) ") if expected else b""
             transcript += got
             for e in expected:
                 assert e in got, (e, got[-2000:])
-        _, status = os.waitpid(pid, 0)
+        code = proc.wait(timeout=timeout)
     finally:
-        try:
-            os.kill(pid, 9)
-            os.waitpid(pid, 0)
-        except (ProcessLookupError, ChildProcessError):
-            pass
-        os.close(fd)
-    return transcript, os.waitstatus_to_exitcode(status)
+        if proc.poll() is None:
+            proc.kill()
+            proc.wait()
+        os.close(master)
+    return transcript, code
 
 
 @pytest.mark.skipif(sys.platform == "win32", reason="needs a POSIX pseudo-terminal")
