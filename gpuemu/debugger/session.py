@@ -189,8 +189,14 @@ def open_session(programs, inputs=None, params=None, textures=(), *, precision="
         s.fprm = inp.fragment_params(ppath, parr, loaded.kind)
         if ipath and ipath != "<given>":
             s.textures.update(inp.textures_from_arrays(ipath, iarr))
+        what = {"afs": "the ATI fragment shader's texture units",
+                "arbfp": "ARB fragment program texture image units"}.get(
+            loaded.kind, "the GeForce3's texture units")
+        units = inp.TEXTURE_UNITS[loaded.kind]
+        if loaded.kind == "arbfp":
+            units = loaded.objects["arbfp"].limits.max_texture_image_units
         for spec in textures:
-            u, tex = inp.load_texture_spec(spec)
+            u, tex = inp.load_texture_spec(spec, units, what)
             s.textures[u] = tex
         _fragment_warnings(s, warnings)
     s.warnings = list(warnings)
@@ -219,7 +225,8 @@ def _fragment_warnings(s: Session, warnings) -> None:
             if f"color{k}" in used_colors and k not in fin["colors"]:
                 warnings.warn(f"the program reads color{k}, which the inputs do not give; using 0")
     if "arbfp" in objs:
-        for u in objs["arbfp"].texture_units:
+        # texture_units also holds the coordinate sets read: only the image units sampled count
+        for u in sorted(objs["arbfp"].program.texture_targets):
             if u not in s.textures:
                 warnings.warn(f"the program samples texture image unit {u}, which has no "
                               f"texture; it reads (0, 0, 0, 1) (ARB_fragment_program 3.11.6)")
