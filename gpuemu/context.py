@@ -2609,6 +2609,8 @@ class Context(ArbFragmentProgramMixin):
         """Why the fused engine cannot run this (triangle) draw, or ""."""
         if self.capture_fragments:
             return "the fragments are captured (capture_fragments)"
+        if self._draw_observers:
+            return "draw observers are attached"
         if poly_batches:
             return "PolygonMode POINT / LINE"
         if two_side:
@@ -2617,6 +2619,8 @@ class Context(ArbFragmentProgramMixin):
             return "early depth test"
         if shader is not None and not callable(getattr(shader, "fused_stage", None)):
             return f"the fragment configuration {type(shader).__name__} has no fused_stage"
+        if self._keeps_color_sum_and_fog(shader):
+            return "color sum and fog after a plugged configuration"
         return ""
 
     def _fused_stage(self, shader, bound, vp_mode):

@@ -13,8 +13,9 @@ against the generic sampler for every wrap, filter, dimension and format.
 What is specialised (:class:`SamplerKey`): dimensions (1D, 2D, 3D, rectangle), the number of
 components, the wraps, the weight quantisation, the texel storage and the filter, where
 lambda cannot change it (no mipmaps, and the same minification and magnification filter, or a
-lambda known to be constant, as for dependent fetches). Cube maps, mipmapped filters and
-bordered images use the generic sampler (:func:`sampler_key` returns None).
+lambda known to be constant, as for dependent fetches). Cube maps, mipmapped filters,
+bordered images and depth comparison (ARB_shadow) use the generic sampler
+(:func:`sampler_key` returns None).
 
 Texel storage: 8-bit unsigned formats hold exactly ``k / 255``; their texels are stored as
 ``uint8 k`` (a quarter of the float32 bytes, so a 64^3 RGBA table takes 1 MiB of cache instead
@@ -30,8 +31,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from .packed import (
-    FILTER_LINEAR, FILTER_NEAREST, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BORDER,
-    IP_CUBE, IP_DIMS, IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_RECT, IP_WEIGHT_BITS,
+    COMPARE_NONE, FILTER_LINEAR, FILTER_NEAREST, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD,
+    IP_BORDER, IP_COMPARE, IP_CUBE, IP_DIMS, IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_RECT, IP_WEIGHT_BITS,
     IP_WRAP_R, IP_WRAP_S, IP_WRAP_T, N_IPARAMS, WRAP_CLAMP, WRAP_CLAMP_TO_BORDER,
     WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT, WRAP_REPEAT,
 )
@@ -58,7 +59,7 @@ def texel_storage(texels: np.ndarray) -> tuple[np.ndarray, str]:
         if np.array_equal(UNORM8_LUT[u8].view(np.uint32), texels.view(np.uint32)):
             res = (np.ascontiguousarray(u8), "u8")
     key = id(texels)
-    _U8[key] = (weakref.ref(texels, lambda _r, key=key: _U8.pop(key, None)), res)
+    _U8[key] = (weakref.ref(texels, lambda _r, key=key, cache=_U8: cache.pop(key, None)), res)
     return res
 
 
@@ -86,7 +87,8 @@ def sampler_key(pk, storage: str, lod_constant: bool) -> SamplerKey | None:
     a configuration that passes no lambda), so the filter follows from the texture's
     parameters alone."""
     ip, fp = pk.iparams, pk.fparams
-    if ip.shape[0] != N_IPARAMS or ip[IP_CUBE] or ip[IP_BORDER]:
+    if ip.shape[0] != N_IPARAMS or ip[IP_CUBE] or ip[IP_BORDER] or \
+            ip[IP_COMPARE] != COMPARE_NONE:
         return None
     minf, magf = int(ip[IP_MIN_FILTER]), int(ip[IP_MAG_FILTER])
     if minf not in (FILTER_NEAREST, FILTER_LINEAR) or magf not in (FILTER_NEAREST,
