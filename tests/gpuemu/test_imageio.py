@@ -125,3 +125,108 @@ def test_written_files_get_the_usual_mode_not_the_temporary_files(tmp_path):
         assert stat.S_IMODE(os.stat(q).st_mode) == 0o640
     finally:
         os.umask(old)
+
+
+# ---------------------------------------------------------------- killed writers, bad targets
+_WRITER = """
+import sys
+import numpy as np
+from gpuemu import imageio
+if sys.argv[2] == "named":
+    imageio._open_unnamed = lambda folder: None      # as on a file system without O_TMPFILE
+a = np.random.default_rng(0).random((512, 512, 4)).astype(np.float32)
+print("ready", flush=True)
+while True:
+    imageio.write_png(sys.argv[1], a)
+"""
+
+
+def _kill_while_writing(folder, target, mode, kills, seed=1):
+    import signal
+    import subprocess
+    import sys
+    import time
+
+    rng = np.random.default_rng(seed)
+    left = []
+    for _ in range(kills):
+        p = subprocess.Popen([sys.executable, "-c", _WRITER, str(target), mode],
+                             stdout=subprocess.PIPE, text=True)
+        try:
+            assert p.stdout.readline().strip() == "ready"
+            time.sleep(float(rng.uniform(0.1, 0.5)))     # one write takes about 0.2 s
+        finally:
+            p.send_signal(signal.SIGKILL)
+            p.wait()
+            p.stdout.close()
+        left.append(sorted(n for n in os.listdir(folder) if n != target.name))
+    return left
+
+
+def test_a_writer_killed_mid_write_leaves_no_temporary(tmp_path):
+    target = tmp_path / "img.png"
+    left = _kill_while_writing(tmp_path, target, "unnamed", kills=8)
+    assert left == [[]] * 8                 # O_TMPFILE: the temporary never had a name
+    assert read_image(target)[0].shape == (512, 512, 4)
+
+
+def test_named_temporaries_of_killed_writers_are_removed_by_the_next_write(tmp_path):
+    target = tmp_path / "img.png"
+    left = _kill_while_writing(tmp_path, target, "named", kills=6)
+    names = {n for lst in left for n in lst}
+    assert all(n.startswith(".img.") and n.endswith(imageio.TEMP_MARK + ".png") for n in names)
+    # A live writer's temporary and another host's stay; a dead writer's of this host goes.
+    alive = tmp_path / f".img.{imageio._host_tag()}-{os.getpid()}-0123abcd{imageio.TEMP_MARK}.png"
+    other = tmp_path / f".img.00000000-1-0123abcd{imageio.TEMP_MARK}.png"
+    dead = tmp_path / f".img.{imageio._host_tag()}-999999999-0123abcd{imageio.TEMP_MARK}.png"
+    for p in (alive, other, dead):
+        p.write_bytes(b"partial")
+    write_png(target, np.zeros((2, 2, 3), np.uint8))
+    assert sorted(os.listdir(tmp_path)) == sorted([target.name, alive.name, other.name])
+
+
+@pytest.mark.parametrize("case", ["missing", "file_as_folder", "folder_as_target"])
+def test_check_writable_names_the_problem_in_one_line(tmp_path, case):
+    (tmp_path / "f").write_text("a file")
+    (tmp_path / "d").mkdir()
+    path, exc, words = {
+        "missing": (tmp_path / "nope" / "deeper" / "a.png", FileNotFoundError, "does not exist"),
+        "file_as_folder": (tmp_path / "f" / "a.png", NotADirectoryError, "is a file, not a folder"),
+        "folder_as_target": (tmp_path / "d", IsADirectoryError, "it is a folder"),
+    }[case]
+    with pytest.raises(exc, match=words) as info:
+        imageio.check_writable(path)
+    assert "\n" not in str(info.value) and str(path) in str(info.value)
+    with pytest.raises(exc):
+        write_png(path, np.zeros((1, 1, 3), np.uint8))
+    assert sorted(os.listdir(tmp_path)) == ["d", "f"]
+
+
+def test_check_writable_refuses_an_unwritable_folder(tmp_path, monkeypatch):
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    real_open = os.open
+
+    def deny(p, flags, *a, **k):           # what a folder without write permission answers
+        if os.fspath(p).startswith(str(folder)) and flags & os.O_WRONLY:
+            raise PermissionError(13, "Permission denied")
+        return real_open(p, flags, *a, **k)
+
+    monkeypatch.setattr(imageio.os, "open", deny)
+    with pytest.raises(PermissionError, match=r"folder .*ro is not writable \(Permission denied\)"):
+        imageio.check_writable(folder / "a.png")
+    monkeypatch.setattr(imageio, "_open_unnamed", lambda f: None)   # the named probe too
+    with pytest.raises(PermissionError, match="is not writable"):
+        imageio.check_writable(folder / "a.png")
+
+
+@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
+def test_check_writable_refuses_a_read_only_folder_for_real(tmp_path):
+    folder = tmp_path / "ro"
+    folder.mkdir()
+    folder.chmod(0o500)
+    try:
+        with pytest.raises(PermissionError, match="is not writable"):
+            imageio.check_writable(folder / "a.png")
+    finally:
+        folder.chmod(0o700)
