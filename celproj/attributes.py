@@ -28,6 +28,12 @@ power-of-two grid as fine as the mesh's extent, so ``v - o`` is exact in float64
 coordinates that float32 held exactly (multiples of fine powers of two) stay exact; ``"auto"``
 re-centres only where the offset costs more than :data:`RECENTRE_BITS` bits, so meshes near the
 origin are drawn with their own coordinates, as the slides' application draws them.
+
+Float32 range: the arrays (and the programs' products of positions, ray parameters, ``1/D``
+and gradients) are float32, whose normal numbers span about 1.2e-38 to 3.4e38. :func:`build_arrays`
+refuses a mesh whose coordinates (relative to the origin) exceed :data:`FLOAT32_LIMIT` or
+whose longest edge ``D`` is below ``1 / FLOAT32_LIMIT``, leaving eight orders of magnitude
+for those products, rather than filling the arrays with infinities or flushed zeros.
 """
 from __future__ import annotations
 
@@ -39,8 +45,8 @@ import numpy as np
 from .mesh import TetMesh
 
 __all__ = ["CellProjectionArrays", "build_arrays", "recentre_origin", "recentre_mode",
-           "translation",
-           "VERTICES_PER_CELL", "RECENTRE_BITS"]
+           "translation", "check_float32_range",
+           "VERTICES_PER_CELL", "RECENTRE_BITS", "FLOAT32_LIMIT"]
 
 VERTICES_PER_CELL = 12  # 4 faces x 3 vertices
 
@@ -48,6 +54,28 @@ VERTICES_PER_CELL = 12  # 4 faces x 3 vertices
 #: ``2**RECENTRE_BITS`` times the grid step (the power of two at least the mesh's extent), i.e.
 #: where float32 positions would lose more than this many of their 24 bits to the offset.
 RECENTRE_BITS = 4
+
+#: The largest coordinate (relative to the arrays' origin), and the reciprocal of the smallest
+#: longest edge, :func:`build_arrays` accepts (module docstring, "Float32 range").
+FLOAT32_LIMIT = 1e30
+
+
+def check_float32_range(mesh: TetMesh, origin) -> None:
+    """Raise ValueError if ``mesh``, relative to ``origin``, does not fit the float32 vertex
+    arrays (coordinates beyond :data:`FLOAT32_LIMIT`, or a longest edge below its reciprocal:
+    module docstring)."""
+    b = np.asarray(mesh.bounds, np.float64).reshape(2, 3) - np.asarray(origin, np.float64)
+    far = float(np.abs(b).max())
+    d = mesh.max_edge_length()
+    if not far <= FLOAT32_LIMIT:
+        at = ", ".join(f"{float(v):g}" for v in np.asarray(origin).reshape(3))
+        raise ValueError(f"coordinates up to {far:.3g} (from the origin ({at})) exceed "
+                         f"what the float32 vertex arrays hold ({FLOAT32_LIMIT:g}); scale the "
+                         f"mesh down, or render it with path 'reference' (float64)")
+    if not d >= 1.0 / FLOAT32_LIMIT:
+        raise ValueError(f"the longest cell edge is {d:.3g}, too small for the float32 vertex "
+                         f"arrays (at least {1.0 / FLOAT32_LIMIT:g}); scale the mesh up, or "
+                         f"render it with path 'reference' (float64)")
 
 
 def recentre_mode(mode) -> str:
@@ -165,7 +193,14 @@ def build_arrays(mesh: TetMesh, scalar_range=None, recentre="auto") -> CellProje
     Returns
     -------
     CellProjectionArrays
+
+    Raises
+    ------
+    ValueError
+        The mesh does not fit float32 (:func:`check_float32_range`).
     """
+    origin = recentre_origin(mesh.bounds, recentre)
+    check_float32_range(mesh, origin)
     conn = mesh.connectivity("standard")
     lo, hi = mesh.scalar_range if scalar_range is None else map(float, scalar_range)
     span = hi - lo
@@ -187,7 +222,6 @@ def build_arrays(mesh: TetMesh, scalar_range=None, recentre="auto") -> CellProje
     opp_n = np.where(flip[..., None], -opp_n, opp_n)
     opp_a = np.where(flip, -opp_a, opp_a)
 
-    origin = recentre_origin(mesh.bounds, recentre)
     if np.any(origin):
         # the plane n . x = a is n . (x - o) = a - n . o in the arrays' coordinates
         opp_a = opp_a - opp_n @ origin
@@ -240,10 +274,19 @@ def program_parameters(camera, thickness_range: float, invalid: float = 1000.0,
     Returns
     -------
     float32 (96, 4)
+
+    Raises
+    ------
+    ValueError
+        ``thickness_range`` is not a positive finite number whose reciprocal float32 holds.
     """
+    inv_d = 1.0 / thickness_range if thickness_range > 0 else float("inf")
+    if not (np.isfinite(thickness_range) and inv_d <= float(np.finfo(np.float32).max)):
+        raise ValueError(f"thickness_range (the longest cell edge D) must be positive and "
+                         f"finite with 1/D in float32, got {thickness_range!r}")
     c = np.zeros((96, 4), np.float64)
     c[0:4] = camera.mvp if origin is None else camera.mvp @ translation(origin)
-    c[8] = (invalid, 1.0 / thickness_range, 0.0, 0.0)
+    c[8] = (invalid, inv_d, 0.0, 0.0)
     c[11] = (-1.0, -1.0, 1.0, 0.0)
     c[12, :3] = camera.towards_viewer()
     c[18] = (1, 0, 0, 0)

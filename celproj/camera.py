@@ -1,8 +1,11 @@
-"""Orthographic cameras for the cell projection (the slides' method is orthographic only).
+"""Cameras: orthographic for the cell projection (the slides' method is orthographic only),
+perspective too for the ray caster (:mod:`celproj.raycast`).
 
 A :class:`Camera` is the GL state a render uses: the modelview and projection matrices and the
 viewport, exactly as passed to the emulated context, so a render can be reproduced from its
-``--json`` output (``Camera.to_dict`` / ``Camera.from_dict``).
+``--json`` output (``Camera.to_dict`` / ``Camera.from_dict``). A camera file may hold a
+perspective projection (a ``--path raycast --perspective`` render's); the renderers that are
+orthographic only (the cell projection, the reference) refuse it (:attr:`Camera.is_perspective`).
 """
 from __future__ import annotations
 
@@ -72,6 +75,12 @@ class Camera:
         return cls(mv, proj, (0, 0, int(width), int(height)))
 
     @property
+    def is_perspective(self) -> bool:
+        """Whether the projection is not orthographic (its last row is not ``(0, 0, 0, 1)``)."""
+        pr = np.asarray(self.projection, np.float64)
+        return not (abs(pr[3, 3] - 1.0) <= 1e-12 and np.all(np.abs(pr[3, :3]) <= 1e-12))
+
+    @property
     def mvp(self) -> np.ndarray:
         return self.projection @ self.modelview
 
@@ -101,14 +110,20 @@ class Camera:
             raise ValueError("camera needs 4x4 'modelview' and 'projection' and a 4-element 'viewport'")
         if not (np.all(np.isfinite(mv)) and np.all(np.isfinite(pr))):
             raise ValueError("camera matrices must be finite")
-        if abs(pr[3, 3] - 1.0) > 1e-12 or np.any(np.abs(pr[3, :3]) > 1e-12):
-            raise ValueError("the cell projection is orthographic only: the projection's last "
-                             "row must be (0, 0, 0, 1)")
+        if not np.any(pr[3]) or abs(np.linalg.det(pr)) == 0.0:
+            raise ValueError("camera projection must be invertible")
+        if vp[2] <= 0 or vp[3] <= 0:
+            raise ValueError(f"camera viewport must have positive width and height, got {vp}")
         return cls(mv, pr, vp)
 
     @classmethod
     def load(cls, path) -> "Camera":
         with open(path, encoding="utf-8") as fh:
             data = json.load(fh)
-        cam = data.get("camera", data) if isinstance(data, dict) else data
+        cam = data
+        if isinstance(data, dict):
+            # a camera, or a --json output: its "camera" (the ray caster's output keeps it
+            # under "settings")
+            settings = data.get("settings") if isinstance(data.get("settings"), dict) else {}
+            cam = data.get("camera") or settings.get("camera") or data
         return cls.from_dict(cam)

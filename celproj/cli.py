@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import re
 import sys
 
 import numpy as np
@@ -197,52 +198,111 @@ class _ArgError(Exception):
 
 
 def render_command(args, out=None, err=None) -> int:
-    """Run ``celproj render``; returns the exit status (2 for bad arguments or meshes)."""
-    from .camera import Camera
-    from .render import RenderError, Renderer
+    """Run ``celproj render``; returns the exit status (2 for bad arguments, meshes, cameras or
+    output files: every failure is one ``celproj render: error: ...`` line on ``err``).
+
+    Warnings (mesh repairs, zero-volume cells, iso-values outside the scalar range) are printed
+    as ``celproj render: warning: ...`` lines; the render goes on.
+    """
+    import warnings
+
+    from .render import RenderError
 
     out = out or sys.stdout
     err = err or sys.stderr
+    shown = set()
+
+    def warn_line(message, *rest, **kw):
+        text = " ".join(str(message).split())
+        if text not in shown:
+            shown.add(text)
+            print(f"celproj render: warning: {text}", file=err)
+
     try:
-        view = _floats(args.view, "--view", 2)
-        iso = _floats(args.iso, "--iso") if args.iso else None
-        lights = []
-        for text in args.light or []:
-            v = _floats(text, "--light")
-            if len(v) not in (3, 6) or not any(v[:3]):
-                raise _ArgError(f"--light wants X,Y,Z (non-zero) or X,Y,Z,R,G,B, got {text!r}")
-            d = np.asarray(v[:3], np.float64)
-            lights.append((d / np.linalg.norm(d), np.asarray(v[3:] or (1.0, 1.0, 1.0))))
-        ext = args.output.lower().rsplit(".", 1)[-1] if "." in args.output else ""
-        if ext not in ("png", "exr"):
-            raise _ArgError(f"-o wants a .png or .exr file, got {args.output!r}")
-        camera = None
-        if args.camera:
-            try:
-                camera = Camera.load(args.camera)
-            except (OSError, ValueError) as exc:
-                raise _ArgError(f"--camera {args.camera}: {exc}") from None
-        size = args.size or None
-        r = Renderer(args.mesh, args.scalar, args.q)
-        res = r.render(size=size, path=args.path, model=args.model, tf=args.tf, iso=iso,
-                       lights=lights,
-                       view=view, zoom=args.zoom, camera=camera, table_size=args.table_size,
-                       progress=False if args.no_progress else None,
-                       edge_fix=args.edge_fix, force=tuple(args.force or ()),
-                       recentre=args.recentre, model_options=_render_options(args))
-        res.stats["settings"]["output"] = args.output
-        res.save(args.output)
-    except (_ArgError, RenderError) as exc:
-        print(f"celproj render: error: {exc}", file=err)
+        with warnings.catch_warnings():
+            warnings.simplefilter("always")
+            warnings.showwarning = warn_line
+            res = _render_and_save(args, warn_line)
+    except (_ArgError, RenderError, OSError) as exc:
+        print(f"celproj render: error: {_one_line(exc)}", file=err)
+        return 2
+    except Exception as exc:     # a bug, not bad input: say so, keep the one-line contract
+        import os
+        if os.environ.get("CELPROJ_TRACEBACK"):
+            raise
+        print(f"celproj render: error: internal error ({type(exc).__name__}: {_one_line(exc)}); "
+              f"set CELPROJ_TRACEBACK=1 for the traceback", file=err)
         return 2
     if args.json:
         print(json.dumps(res.stats, indent=None, default=_jsonable), file=out)
     else:
-        s, c, t = res.stats["settings"], res.stats["counts"], res.stats["times"]
-        print(f"celproj: wrote {args.output} ({s['size']}, {s['path']}, {s['model']}): "
-              f"{c['cells']} cells, {c['front_faces']} front faces, {c['fragments']} fragments "
-              f"in {t['total']:.2f} s", file=out)
+        print(_summary(args.output, res.stats), file=out)
     return 0
+
+
+def _one_line(exc) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _render_and_save(args, warn):
+    """Check the arguments and the output file, load the mesh, render, write the image."""
+    from gpuemu.imageio import check_writable
+
+    from .camera import Camera
+    from .render import Renderer
+
+    view = _floats(args.view, "--view", 2)
+    iso = _floats(args.iso, "--iso") if args.iso else None
+    lights = []
+    for text in args.light or []:
+        v = _floats(text, "--light")
+        if len(v) not in (3, 6) or not any(v[:3]):
+            raise _ArgError(f"--light wants X,Y,Z (non-zero) or X,Y,Z,R,G,B, got {text!r}")
+        d = np.asarray(v[:3], np.float64)
+        lights.append((d / np.linalg.norm(d), np.asarray(v[3:] or (1.0, 1.0, 1.0))))
+    ext = args.output.lower().rsplit(".", 1)[-1] if "." in args.output else ""
+    if ext not in ("png", "exr"):
+        raise _ArgError(f"-o wants a .png or .exr file, got {args.output!r}")
+    # Before the render, not after it: a missing, non-folder or unwritable destination.
+    try:
+        check_writable(args.output)
+    except OSError as exc:
+        raise _ArgError(f"-o: {exc}") from None
+    camera = None
+    if args.camera:
+        try:
+            camera = Camera.load(args.camera)
+        except (OSError, ValueError) as exc:
+            raise _ArgError(f"--camera {args.camera}: {_one_line(exc)}") from None
+    options = _render_options(args)
+    r = Renderer(args.mesh, args.scalar, args.q)
+    if iso:
+        lo, hi = r.mesh.scalar_range
+        outside = [v for v in iso if not lo <= v <= hi]
+        if outside:
+            warn(f"--iso {', '.join(f'{v:g}' for v in outside)} outside the range "
+                 f"[{lo:g}, {hi:g}] of the scalar {r.mesh.scalar_name!r}: nothing is drawn "
+                 f"for {'it' if len(outside) == 1 else 'them'}")
+    res = r.render(size=args.size or None, path=args.path, model=args.model, tf=args.tf,
+                   iso=iso, lights=lights, view=view, zoom=args.zoom, camera=camera,
+                   table_size=args.table_size,
+                   progress=False if args.no_progress else None,
+                   edge_fix=args.edge_fix, force=tuple(args.force or ()),
+                   recentre=args.recentre, model_options=options)
+    res.stats["settings"]["output"] = args.output
+    res.save(args.output)
+    return res
+
+
+def _summary(output: str, stats: dict) -> str:
+    """The one-line report of a render; the counts each path has (the reference ray caster
+    has pixels, not faces and fragments)."""
+    s, c, t = stats["settings"], stats["counts"], stats["times"]
+    names = (("cells", "cells"), ("front_faces", "front faces"), ("fragments", "fragments"),
+             ("pixels", "pixels"))
+    counts = ", ".join(f"{c[k]} {label}" for k, label in names if k in c)
+    return (f"celproj: wrote {output} ({s['size']}, {s['path']}, {s['model']}): {counts} "
+            f"in {t['total']:.2f} s")
 
 
 def _jsonable(o):
@@ -291,9 +351,47 @@ def _view(text: str):
         raise SystemExit(f"celproj: error: {exc}") from None
 
 
+#: A value that starts like a negative number: "-30,20", "-.5", "-1e3".
+_NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d)")
+
+
+def _attach_negative_values(parser: argparse.ArgumentParser, argv: list) -> list:
+    """``--view -30,20`` as ``--view=-30,20``.
+
+    argparse takes a token that starts with ``-`` for an option unless it is a plain negative
+    number (``-30``), so ``-30,20`` (a list of numbers) after an option that wants a value is
+    rejected with "expected one argument". Joining the two for every long option that takes
+    one value (in any subcommand) lets such values through; anything else is left alone.
+    """
+    takes_value = set()
+    todo = [parser]
+    while todo:
+        p = todo.pop()
+        for a in p._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                todo.extend(a.choices.values())
+            elif isinstance(a, (argparse._StoreAction, argparse._AppendAction)) \
+                    and a.nargs is None:
+                takes_value.update(o for o in a.option_strings if o.startswith("--"))
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok == "--":
+            out.extend(argv[i:])
+            break
+        if tok in takes_value and i + 1 < len(argv) and _NEGATIVE_VALUE.match(argv[i + 1]):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
 def main(argv=None) -> int:
     argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
+    argv = _attach_negative_values(parser, argv)
     commands = {"render", "vertex-demo", *_SUBCOMMANDS}
     # No command (or only render options): the default job is `render`.
     if not argv or (argv[0] not in commands and argv[0] not in ("-h", "--help")):

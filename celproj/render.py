@@ -126,7 +126,10 @@ def load_mesh(mesh=None, scalar: str | None = None, q_path=None) -> TetMesh:
         raise
     except (MeshError, OSError, ValueError, KeyError) as exc:
         what = "the default scene" if mesh is None else f"mesh {mesh!s}"
-        raise RenderError(f"cannot read {what}: {exc}") from None
+        text = str(exc)
+        if mesh is not None and text.startswith(str(mesh)):   # the reader named the file
+            raise RenderError(f"cannot read mesh {text}") from None
+        raise RenderError(f"cannot read {what}: {text}") from None
 
 
 def _sibling_q(xyz: Path):
@@ -173,10 +176,12 @@ def load_tf(tf, mesh: TetMesh):
         b = np.asarray(mesh.bounds, np.float64).reshape(2, 3)
         diag = float(np.linalg.norm(b[1] - b[0])) or 1.0
         return preset(tf, (lo, hi), extinction=DEFAULT_EXTINCTION / diag, ramp=True)
+    # A file is read as a file (its text is never taken for a path); JSON text as JSON.
+    is_file = Path(tf).is_file()
+    if not is_file and not tf.lstrip().startswith(("[", "{")):
+        raise RenderError(f"--tf {tf!r}: not a preset ({', '.join(PRESETS)}) and no such file")
     try:
-        text = Path(tf).read_text(encoding="utf-8") if Path(tf).exists() or tf.endswith(".json") \
-            else tf
-        return from_paraview_json(text)
+        return from_paraview_json(Path(tf) if is_file else tf)
     except (OSError, TransferFunctionError, ValueError, KeyError, TypeError) as exc:
         raise RenderError(f"--tf {tf!r}: not a preset ({', '.join(PRESETS)}) and not a "
                           f"readable ParaView JSON colour map: {exc}") from None
@@ -338,6 +343,15 @@ class Renderer:
         self.mesh = load_mesh(mesh, scalar, q_path)
         if self.mesh.n_cells == 0:
             raise RenderError("the mesh has no cells")
+        if not self.mesh.max_edge_length() > 0:
+            # every cell is a point: nothing to project, and no length D to scale by
+            b = self.mesh.bounds
+            span = float(np.max(b[1] - b[0]))
+            raise RenderError(
+                f"all {self.mesh.n_cells} cells have zero size: " +
+                ("the vertices coincide" if span == 0 else
+                 f"the mesh spans {span:.3g}, and its edge lengths underflow float64") +
+                "; nothing to render")
         self.load_seconds = time.perf_counter() - t0
         self._arrays: dict = {}
         self._edge_attribs: dict = {}
@@ -350,7 +364,10 @@ class Renderer:
         key = (float(s_range[0]), float(s_range[1]), str(recentre))
         a = self._arrays.get(key)
         if a is None:
-            a = build_arrays(self.mesh, key[:2], recentre=recentre)
+            try:
+                a = build_arrays(self.mesh, key[:2], recentre=recentre)
+            except ValueError as exc:
+                raise RenderError(str(exc)) from None
             self._arrays = {key: a}          # one mapping kept: they are large
             self._edge_attribs = {}
         return a
@@ -421,6 +438,13 @@ class Renderer:
             if not (np.isfinite(zoom) and zoom > 0):
                 raise RenderError(f"zoom must be positive, got {zoom!r}")
             cam = Camera.orbit(mesh.bounds, w, h, az, el, zoom)
+        if cam.is_perspective:
+            what = ("the reference ray caster" if path == "reference" else
+                    "the cell projection (its vertex program takes one view direction, c[12], "
+                    "for every ray)")
+            raise RenderError(f"path {path!r}: {what} is orthographic only; the camera is "
+                              f"perspective: use path 'raycast' (--path raycast), which renders "
+                              f"perspective cameras")
         _pow2("table size", table_size)
         n_l = _pow2("length size", length_size or table_size)
         _pow2("minimum texture size", min_texture_size)

@@ -4,11 +4,14 @@
 rule                                   default action                                switch
 =====================================  ============================================  ==========
 NaN/Inf coordinates                    :class:`MeshError` naming the vertices         --
+coordinates so large that edge         :class:`MeshError` naming the cells            --
+lengths or volumes overflow float64
 NaN/Inf scalars (or point fields)      :class:`MeshError` naming the vertices         --
 vertex index out of range              :class:`MeshError` naming the cells            --
 repeated vertex in a cell              :class:`MeshError`; dropped with a warning     ``drop_degenerate``
 inverted cell (negative volume)        two vertices swapped, :class:`MeshRepairWarning`  ``fix_orientation``
 zero-volume cell                       kept, :class:`MeshQualityWarning`; or dropped  ``drop_degenerate``
+every cell of zero volume (flat mesh)  :class:`MeshError` (nothing has volume)        --
 near-degenerate cell (sliver)          listed in the report; or dropped               ``drop_degenerate``
 the same cell twice                    :class:`MeshError` naming the cells            --
 face shared by more than two cells     :class:`MeshError` (non-manifold), always     --
@@ -114,7 +117,7 @@ def _cell_measures(points: np.ndarray, cells: np.ndarray):
 
 def _quality(vol: np.ndarray, l2sum: np.ndarray) -> np.ndarray:
     lrms = np.sqrt(l2sum / 6.0)
-    with np.errstate(invalid="ignore", divide="ignore"):
+    with np.errstate(invalid="ignore", divide="ignore", over="ignore"):
         q = 6.0 * np.sqrt(2.0) * np.abs(vol) / lrms ** 3
     return np.where(lrms > 0, q, 0.0)
 
@@ -141,7 +144,9 @@ def _folded_pairs(points: np.ndarray, cells: np.ndarray, neighbor: np.ndarray, n
     nx = uy * vz - uz * vy
     ny = uz * vx - ux * vz
     nz = ux * vy - uy * vx
-    scale = fold_tol * np.sqrt((ux * ux + uy * uy + uz * uz) * (vx * vx + vy * vy + vz * vz))
+    # |u| |v| as a product of roots: the product of the squares overflows for coordinates
+    # (1e100) whose volumes float64 still holds.
+    scale = fold_tol * (np.sqrt(ux * ux + uy * uy + uz * uz) * np.sqrt(vx * vx + vy * vy + vz * vz))
     side = []
     for opp in (flat[sel], flat[ug]):                # vertex opposite the face in t, in u
         wx, wy, wz = X[opp] - ax, Y[opp] - ay, Z[opp] - az
@@ -274,9 +279,30 @@ def validate(mesh: TetMesh, *, fix_orientation: bool = True, drop_degenerate: bo
 
     keep = np.ones(m, dtype=bool)
     work = mesh
-    vol, emax, l2sum = _cell_measures(mesh.points, cells)
-    zero = (np.abs(vol) <= zero_tol * emax ** 3) | repeated
-    q = _quality(vol, l2sum)
+    with np.errstate(over="ignore", invalid="ignore"):
+        vol, emax, l2sum = _cell_measures(mesh.points, cells)
+        huge = ~(np.isfinite(vol) & np.isfinite(l2sum))
+        if np.any(huge):
+            bad = np.flatnonzero(huge)
+            raise MeshError(f"coordinates too large: the edge lengths or volumes of {bad.size} cells "
+                            f"overflow float64 (cells {format_indices(bad)}; coordinates up to "
+                            f"{float(np.abs(mesh.points).max()):.3g}); scale the mesh down")
+        zero = (np.abs(vol) <= zero_tol * emax ** 3) | repeated
+        q = _quality(vol, l2sum)
+    if np.all(zero):
+        span = mesh.bounds[1] - mesh.bounds[0]
+        flat = [a for a, d in zip("xyz", span) if d == 0]
+        if len(flat) == 3:
+            how = "the vertices coincide"
+        elif flat:
+            how = f"its points all have the same {' and '.join(flat)}"
+        elif np.all(emax == 0):
+            how = (f"the mesh spans {float(span.max()):.3g}: its edge lengths underflow "
+                   f"float64; scale it up")
+        else:
+            how = "every cell is flat"
+        raise MeshError(f"all {m} cells have zero volume ({how}): a tetrahedral mesh needs "
+                        f"cells with volume")
     near = (q < quality_tol) & ~zero
     rep.zero_volume = np.flatnonzero(zero)
     rep.near_degenerate = np.flatnonzero(near)

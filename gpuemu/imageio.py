@@ -147,10 +147,10 @@ def check_writable(path) -> None:
             os.close(os.open(tmp, os.O_WRONLY | os.O_CREAT | os.O_EXCL, 0o600))
             os.unlink(tmp)
     except OSError as exc:
-        raise PermissionError(exc.errno, f"cannot write {path}: folder {folder} is not "
-                              f"writable ({exc.strerror})") from None
+        raise PermissionError(f"cannot write {path}: folder {folder} is not writable "
+                              f"({exc.strerror or exc})") from None
     if os.path.exists(path) and not os.access(path, os.W_OK):
-        raise PermissionError(errno.EACCES, f"cannot write {path}: the file is read-only")
+        raise PermissionError(f"cannot write {path}: the file is read-only")
 
 
 def _write(path, pixels: np.ndarray, pixel_type, attributes: dict, strings_only: bool,

@@ -142,3 +142,35 @@ def test_program_parameters_fold_the_origin_into_the_mvp():
     # without folding, float32 of the same matrix against the raw point is far off
     raw = program_parameters(cam, 1.0)
     assert np.abs(raw[0:4].astype(np.float64) @ p.astype(np.float32) - want).max() > 1e-3
+
+
+@pytest.mark.parametrize("scale, words", [
+    (1e50, r"coordinates up to 1e\+50 \(from the origin \(0, 0, 0\)\) exceed what the float32"),
+    (1e-32, r"the longest cell edge is 1.41e-32, too small for the float32 vertex arrays"),
+])
+def test_meshes_beyond_float32_are_refused_not_filled_with_inf_or_zero(scale, words):
+    # float32 holds neither: the arrays would be inf (with an overflow warning) or 0.
+    m = single_tetrahedron()
+    big = TetMesh(m.points * scale, m.cells, m.scalars)
+    with pytest.raises(ValueError, match=words):
+        build_arrays(big)
+    ok = TetMesh(m.points * (1e29 if scale > 1 else 1e-29), m.cells, m.scalars)
+    a = build_arrays(ok)
+    assert np.all(np.isfinite(a.position)) and np.all(a.texcoord[:, 3] > 0)
+
+
+def test_a_far_mesh_fits_after_recentring():
+    # extent 1e16 at 1e31 from the origin: beyond the limit as it is, within it re-centred
+    m = single_tetrahedron()
+    far = TetMesh(m.points * 1e16 + 1e31, m.cells, m.scalars)
+    with pytest.raises(ValueError, match="exceed"):
+        build_arrays(far, recentre="off")
+    a = build_arrays(far, recentre="on")
+    assert np.all(np.abs(a.position[:, :3]) <= 2e16) and np.all(np.isfinite(a.position))
+
+
+@pytest.mark.parametrize("d", [0.0, -1.0, float("nan"), float("inf"), 1e-39])
+def test_program_parameters_refuse_a_thickness_range_without_a_float32_reciprocal(d):
+    cam = Camera.orbit(((0, 0, 0), (1, 1, 1)), 8, 8)
+    with pytest.raises(ValueError, match="thickness_range"):     # before: ZeroDivisionError
+        program_parameters(cam, d)

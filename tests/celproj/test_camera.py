@@ -42,10 +42,20 @@ def test_camera_round_trips_through_json(tmp_path):
     assert back.viewport == (0, 0, 64, 48)
 
 
-def test_perspective_or_malformed_cameras_are_rejected():
+def test_perspective_cameras_load_and_say_so_malformed_ones_are_rejected():
+    # glFrustum(-1, 1, -1, 1, 1, 3): a perspective camera file (the ray caster renders it;
+    # the orthographic-only renderers refuse it, tests/celproj/test_render.py).
     persp = np.zeros((4, 4))
-    persp[3, 2] = -1
-    with pytest.raises(ValueError, match="orthographic only"):
-        Camera.from_dict({"modelview": np.eye(4).tolist(), "projection": persp.tolist(), "viewport": [0, 0, 1, 1]})
+    persp[0, 0] = persp[1, 1] = 1.0
+    persp[2, 2], persp[2, 3], persp[3, 2] = -2.0, -3.0, -1.0
+    cam = Camera.from_dict({"modelview": np.eye(4).tolist(), "projection": persp.tolist(),
+                            "viewport": [0, 0, 1, 1]})
+    assert cam.is_perspective
+    assert not Camera.orbit(((0, 0, 0), (1, 1, 1)), 8, 8).is_perspective
+    flat = np.zeros((4, 4))
+    flat[3, 2] = -1
+    with pytest.raises(ValueError, match="invertible"):
+        Camera.from_dict({"modelview": np.eye(4).tolist(), "projection": flat.tolist(),
+                          "viewport": [0, 0, 1, 1]})
     with pytest.raises(ValueError, match="modelview"):
         Camera.from_dict({"projection": np.eye(4).tolist()})

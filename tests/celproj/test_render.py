@@ -483,3 +483,22 @@ def test_geforce3_stage_declares_the_colours_its_combiners_read(rc_name, want):
     shader = NvCellShader(ts.assemble(programs.read("weiler2002/cellproj_geforce3.ts")),
                           rc.assemble(programs.read("weiler2002/" + rc_name)))
     assert shader.attributes_read == want
+
+
+@pytest.mark.parametrize("path", ["geforce3", "radeon8500", "float", "reference"])
+def test_a_perspective_camera_is_refused_naming_the_ray_caster(tet, path):
+    # The cell projection's vertex program takes one view direction (c[12]) for every ray,
+    # so a perspective camera would render wrong without a word: it is refused instead.
+    from celproj.raycast import perspective_camera
+    cam = perspective_camera(tet.bounds, 8, 8, 30.0, 20.0, fov_y=40.0)
+    with pytest.raises(RenderError, match=r"orthographic only.*--path raycast"):
+        render(tet, camera=cam, path=path)
+    with pytest.raises(RenderError, match="perspective"):
+        Renderer(tet).render(camera=cam, path=path, size=(8, 8))
+
+
+def test_a_perspective_camera_renders_on_the_ray_caster(tet):
+    from celproj.raycast import perspective_camera
+    cam = perspective_camera(tet.bounds, 8, 8, 30.0, 20.0, fov_y=40.0)
+    res = render(tet, camera=cam, path="raycast")
+    assert res.stats["settings"]["path"] == "raycast" and res.image.shape == (8, 8, 4)

@@ -1,6 +1,7 @@
 """``celproj render`` (and ``celproj`` without a command)."""
 import io
 import json
+import os
 
 import numpy as np
 import pytest
@@ -257,3 +258,221 @@ def test_force_table_3d_and_recentre_on_the_command_line(tmp_path, capsys):
     assert json.loads(out)["settings"]["origin"] == [0.0, 0.0, 0.0]
     code, out, err = run(base + ["--recentre", "centre"], capsys)
     assert code == 2 and "--recentre" in err
+
+
+# ------------------------------------------------------------- every path, every model
+from celproj.models import model_names            # noqa: E402
+from celproj.render import ALL_PATHS              # noqa: E402
+
+#: What the ray caster renders (emission-absorption only; it refuses the others).
+RAYCAST_MODELS = ("ea",)
+
+
+@pytest.fixture(scope="module")
+def cube_file(tmp_path_factory):
+    p = tmp_path_factory.mktemp("cube") / "cube.off"
+    # 5 cells, s = x in [0, 1] (the "linear" field's isosurfaces are planes x + y + z = c,
+    # which the default view (30, 20) sees edge-on)
+    write_off(box(1, field=lambda x, y, z: x), p)
+    return p
+
+
+def _centre_and_corner(img):
+    h, w = img.shape[:2]
+    return img[h // 2, w // 2], img[0, 0]
+
+
+@pytest.mark.parametrize("path", ALL_PATHS + ("raycast",))
+@pytest.mark.parametrize("model", model_names())
+def test_every_path_and_model_renders_from_the_command_line(cube_file, tmp_path, capsys,
+                                                            path, model):
+    # Before: --path reference wrote the image, then KeyError: 'front_faces' (exit 1).
+    out_png = tmp_path / "a.png"
+    argv = ["render", cube_file, "-o", out_png, "--size", "12x12", "--path", path,
+            "--model", model, "--no-progress"]
+    if model.startswith("iso"):
+        argv += ["--iso", "0.5"]
+    code, out, err = run(argv, capsys)
+    if path == "raycast" and model not in RAYCAST_MODELS:
+        assert code == 2 and err.startswith("celproj render: error: ") and "\n" == err[-1]
+        assert err.count("\n") == 1 and not out_png.exists()
+        return
+    assert code == 0, err
+    assert err == ""
+    assert out.startswith(f"celproj: wrote {out_png} (12x12, {path}, ")
+    assert out.rstrip().endswith(" s") and "5 cells, " in out
+    if path == "reference":
+        assert "5 cells, 144 pixels in " in out
+    else:
+        assert " front faces, " in out and " fragments in " in out
+    img, _ = read_image(out_png)
+    assert img.shape == (12, 12, 3)
+    # The cube covers the image centre and not the corner: the two differ (absorption
+    # darkens its white background, the other models brighten the black one).
+    centre, corner = _centre_and_corner(img.astype(int))
+    assert np.abs(centre - corner).max() > 0
+
+
+# ------------------------------------------------------------------------ output files
+@pytest.mark.parametrize("case", ["missing_folder", "file_as_folder", "folder_as_output",
+                                  "unwritable_folder"])
+def test_a_bad_output_path_is_refused_before_rendering(mesh_file, tmp_path, capsys,
+                                                       monkeypatch, case):
+    import celproj.render
+    (tmp_path / "plain").write_text("a file")
+    (tmp_path / "dir.png").mkdir()
+    (tmp_path / "ro").mkdir()
+    target, words = {
+        "missing_folder": (tmp_path / "no" / "such" / "x.png", "does not exist"),
+        "file_as_folder": (tmp_path / "plain" / "x.png", "is a file, not a folder"),
+        "folder_as_output": (tmp_path / "dir.png", "it is a folder"),
+        "unwritable_folder": (tmp_path / "ro" / "x.png", "is not writable"),
+    }[case]
+    if case == "unwritable_folder":
+        import gpuemu.imageio as imageio
+        real_open = os.open
+
+        def deny(p, flags, *a, **k):              # a folder without write permission
+            if os.fspath(p).startswith(str(tmp_path / "ro")) and flags & os.O_WRONLY:
+                raise PermissionError(13, "Permission denied")
+            return real_open(p, flags, *a, **k)
+        monkeypatch.setattr(imageio.os, "open", deny)
+
+    def no_render(*a, **k):
+        raise AssertionError("rendered before checking the output")
+    monkeypatch.setattr(celproj.render.Renderer, "render", no_render)
+    code, out, err = run(["render", mesh_file, "-o", target, "--size", "8x8"], capsys)
+    assert code == 2 and out == ""
+    assert err == f"celproj render: error: -o: cannot write {target}: " + err.split(": ", 4)[-1]
+    assert words in err and err.count("\n") == 1 and "Traceback" not in err
+
+
+# ---------------------------------------------------------------- meshes that cannot render
+TET = "0 0 0 0\n1 0 0 1\n0 1 0 2\n0 0 1 3\n"
+
+
+@pytest.mark.parametrize("name, content, words", [
+    ("huge.off", "4 1\n0 0 0 0\n1e300 0 0 1\n0 1e300 0 2\n0 0 1e300 3\n0 1 2 3\n",
+     "coordinates too large"),
+    ("same.off", "4 1\n" + "0.5 0.5 0.5 1\n" * 4 + "0 1 2 3\n", "the vertices coincide"),
+    ("tiny.off", "4 1\n0 0 0 0\n1e-300 0 0 1\n0 1e-300 0 2\n0 0 1e-300 3\n0 1 2 3\n",
+     "edge lengths underflow float64"),
+    ("f32.off", "4 1\n0 0 0 0\n1e40 0 0 1\n0 1e40 0 2\n0 0 1e40 3\n0 1 2 3\n",
+     "exceed what the float32 vertex arrays hold"),
+    ("index.off", "4 1\n" + TET + "0 1 2 9223372036854775808\n", "out of range"),
+    ("noise.off", bytes(range(128, 256)) * 2, "not ASCII"),
+    ("arabic.off", "\u0664 1\n" + TET + "0 1 2 3\n", "U+0664"),
+    ("underscore.off", "4 1\n" + TET + "0 1 2 1_0\n", "'1_0'"),
+    ("cut.vtu", None, "no element found"),
+])
+def test_meshes_that_cannot_render_end_in_one_error_line(tmp_path, capsys, name, content,
+                                                         words):
+    f = tmp_path / name
+    if content is None:                          # a .vtu cut in half
+        from celproj.readers import write_meshio
+        write_meshio(box(1), tmp_path / "whole.vtu")
+        data = (tmp_path / "whole.vtu").read_bytes()
+        f.write_bytes(data[:len(data) // 2])
+    elif isinstance(content, bytes):
+        f.write_bytes(content)
+    else:
+        f.write_text(content)
+    code, out, err = run(["render", f, "-o", tmp_path / "x.png", "--size", "8x8"], capsys)
+    assert code == 2 and out == ""
+    last = err.splitlines()[-1]
+    assert last.startswith("celproj render: error: ") and words in last, err
+    assert all(ln.startswith("celproj render: ") for ln in err.splitlines())
+    assert "Traceback" not in err and not (tmp_path / "x.png").exists()
+
+
+def test_a_latin1_comment_renders(tmp_path, capsys):
+    f = tmp_path / "latin.off"
+    f.write_bytes(b"# r\xe9sum\xe9\n4 1\n" + TET.encode() + b"0 1 2 3\n")
+    code, out, err = run(["render", f, "-o", tmp_path / "x.png", "--size", "8x8"], capsys)
+    assert code == 0 and err == "", err
+
+
+def test_warnings_are_one_line_messages_not_python_warnings(tmp_path, capsys):
+    # A zero-volume cell beside a good one: before, a raw "file:line: MeshQualityWarning:" line
+    # and the source line of the warn() call.
+    from celproj.mesh import TetMesh
+    pts = np.array([[0, 0, 0], [1, 0, 0], [0, 1, 0], [0, 0, 1], [0.5, 0.5, 0]], float)
+    f = tmp_path / "flat.off"
+    write_off(TetMesh(pts, [[0, 1, 2, 3], [0, 1, 2, 4]], np.arange(5.0)), f)
+    code, out, err = run(["render", f, "-o", tmp_path / "x.png", "--size", "8x8"], capsys)
+    assert code == 0
+    assert err == ("celproj render: warning: 1 cells have zero volume (cells 1); kept (pass "
+                   "drop_degenerate=True to drop them)\n")
+
+
+def test_no_point_data_and_iso_outside_the_range_are_warned(tmp_path, capsys):
+    import meshio
+    m = box(1, field="linear")
+    meshio.write(tmp_path / "bare.vtu", meshio.Mesh(m.points, [("tetra", m.cells)]))
+    code, _, err = run(["render", tmp_path / "bare.vtu", "-o", tmp_path / "a.png", "--size",
+                        "8x8"], capsys)
+    assert code == 0
+    assert err == ("celproj render: warning: bare.vtu: no point data: rendering a constant zero "
+                   "field 'zero' (the image shows only the mesh's extent)\n")
+    code, _, err = run(["render", tmp_path / "bare.vtu", "-o", tmp_path / "a.png", "--size",
+                        "8x8", "--model", "iso", "--iso", "0,2,-1"], capsys)
+    assert code == 0
+    assert "celproj render: warning: --iso 2, -1 outside the range [0, 0] of the scalar " \
+           "'zero': nothing is drawn for them\n" in err
+
+
+def test_plot3d_grid_without_q_file_renders_with_a_note(tmp_path, capsys):
+    from tests.celproj.test_readers import _grid, _write_plot3d
+    dims, xyz, q = _grid()
+    _write_plot3d(tmp_path, dims, xyz, q)
+    (tmp_path / "g.q").unlink()
+    code, out, err = run(["render", tmp_path / "g.xyz", "-o", tmp_path / "a.png", "--size",
+                          "8x8", "--json"], capsys)
+    assert code == 0, err
+    assert json.loads(out)["settings"]["scalar"] == "z"
+    assert err.startswith("celproj render: warning: g.xyz: no PLOT3D Q file")
+    code, out, err = run(["render", tmp_path / "g.xyz", "-o", tmp_path / "a.png", "--size",
+                          "8x8", "--scalar", "x", "--json"], capsys)
+    assert code == 0 and err == "" and json.loads(out)["settings"]["scalar"] == "x"
+
+
+# ------------------------------------------------------------------------ arguments
+def test_negative_view_values_are_accepted(mesh_file, tmp_path, capsys):
+    # Before: "argument --view: expected one argument" and a usage dump.
+    code, out, err = run(["render", mesh_file, "-o", tmp_path / "a.png", "--size", "8x8",
+                          "--view", "-30,20", "--json"], capsys)
+    assert code == 0, err
+    assert json.loads(out)["settings"]["view"] == [-30.0, 20.0]
+    code, out, err = run(["render", mesh_file, "-o", tmp_path / "a.png", "--size", "8x8",
+                          "--view", "-30,-20.5", "--light", "-1,-1,1", "--json"], capsys)
+    assert code == 0, err
+    assert json.loads(out)["settings"]["view"] == [-30.0, -20.5]
+    code, _, err = run(["render", mesh_file, "-o", tmp_path / "a.png", "--zoom", "-2"], capsys)
+    assert code == 2 and "zoom must be positive" in err
+
+
+def test_tf_file_that_is_not_json_names_the_file_not_its_contents(mesh_file, tmp_path, capsys):
+    notes = tmp_path / "notes.txt"
+    notes.write_text("hello\n")
+    code, _, err = run(["render", mesh_file, "-o", tmp_path / "a.png", "--tf", notes], capsys)
+    assert code == 2 and "hello" not in err
+    assert f"{notes}:1:1: error: invalid JSON" in err
+    code, _, err = run(["render", mesh_file, "-o", tmp_path / "a.png", "--tf",
+                        tmp_path / "missing.json"], capsys)
+    assert code == 2 and "not a preset" in err and "no such file" in err
+
+
+def test_a_perspective_camera_file_is_refused_naming_the_ray_caster(mesh_file, tmp_path,
+                                                                    capsys):
+    code, out, err = run(["render", mesh_file, "-o", tmp_path / "p.png", "--size", "8x8",
+                          "--path", "raycast", "--perspective", "40", "--json"], capsys)
+    assert code == 0, err
+    cam = tmp_path / "persp.json"
+    cam.write_text(out)
+    for path in ("geforce3", "float", "reference"):
+        code, _, err = run(["render", mesh_file, "-o", tmp_path / "q.png", "--camera", cam,
+                            "--path", path], capsys)
+        assert code == 2 and "orthographic only" in err and "--path raycast" in err, err
+    code, _, err = run(["render", mesh_file, "-o", tmp_path / "q.png", "--camera", cam,
+                        "--path", "raycast"], capsys)
+    assert code == 0, err

@@ -35,6 +35,29 @@ def test_nan_coordinates():
         validate(two_tets(points=p))
 
 
+@pytest.mark.parametrize("scale", [1e300, 1e200, 1e110])
+def test_coordinates_whose_edges_or_volumes_overflow_float64(scale):
+    # Before: accepted, then "segment lengths must be finite" from the optical models.
+    with pytest.raises(MeshError, match=r"coordinates too large: the edge lengths or volumes "
+                                        r"of 2 cells overflow float64 \(cells 0, 1"):
+        validate(two_tets(points=P * scale))
+    validate(two_tets(points=P * 1e100))      # volumes 1e300: still in range
+
+
+@pytest.mark.parametrize("points, how", [
+    (np.zeros((5, 3)), "the vertices coincide"),
+    (P * 1e-300, "the mesh spans 1e-300: its edge lengths underflow float64"),
+    (P * [1, 1, 0], "its points all have the same z"),
+    (np.array([[0, 0, 0], [1, 0, 0], [2, 0, 0], [3, 1, 0], [4, 2, 0]]) @ np.array(
+        [[1, 0, 0], [0, 1, 0], [0, 0, 1.0]]) + [[0, 0, 0], [0, 0, 1], [0, 0, 2], [0, 0, 3],
+                                                 [0, 0, 4]], "every cell is flat"),
+])
+def test_a_mesh_without_any_volume_is_an_error(points, how):
+    # Before: kept with a zero-volume warning, then ZeroDivisionError at 1 / thickness.
+    with pytest.raises(MeshError, match=f"all 2 cells have zero volume \\({how}"):
+        validate(two_tets(points=points))
+
+
 def test_inf_scalars_and_fields():
     s = np.arange(5.0)
     s[4] = np.inf
