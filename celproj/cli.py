@@ -125,8 +125,9 @@ def _add_render_arguments(r: argparse.ArgumentParser) -> None:
                    help="camera (modelview, projection, viewport) from a --json output")
     r.add_argument("--table-size", default=64, type=int, metavar="N",
                    help="pre-integration table texels per axis (power of two, default 64)")
-    r.add_argument("--edge-fix", default="off", choices=("off", "on"),
-                   help="the edge-artifact fix (default off: the slides' method)")
+    r.add_argument("--edge-fix", default=None, choices=("off", "on"),
+                   help="the edge-artifact fix (default on; off: the slides' method as "
+                        "printed, with its edge artifacts)")
     r.add_argument("--model-option", action="append", default=None, metavar="KEY=VALUE",
                    help="a model option (repeatable), VALUE as JSON or else a string, e.g. "
                         "ambient=0.5, colors=[[1,0,0]], alpha=ramp, far_weight=0.1")
@@ -220,7 +221,9 @@ def render_command(args, out=None, err=None) -> int:
 
     try:
         with warnings.catch_warnings():
-            warnings.simplefilter("always")
+            # every repair or doubt about the input, each once; other categories keep
+            # their filters (a deprecation inside a library is not the user's business)
+            warnings.simplefilter("always", UserWarning)
             warnings.showwarning = warn_line
             res = _render_and_save(args, warn_line)
     except (_ArgError, RenderError, OSError) as exc:

@@ -55,6 +55,9 @@ DEFAULT_SIZE = (256, 256)
 DEFAULT_VIEW = (30.0, 20.0)
 DEFAULT_TABLE_SIZE = 64
 DEFAULT_BATCH_CELLS = 5000
+#: The edge-artifact fix is on unless asked off (``edge_fix="off"``: the slides' method and
+#: its artifacts); what it costs and gains is measured in docs/cell_projection.md.
+DEFAULT_EDGE_FIX = True
 #: Default extinction of the highest scalar, in optical depths per bounding-box diagonal.
 DEFAULT_EXTINCTION = 24.0
 
@@ -88,6 +91,34 @@ def _forced_lighting(text: str) -> str:
              "MAD R3, c[33], R2, R3;"]
     i = text.rindex("END")
     return text[:i] + "\n".join(block) + "\n" + text[i:]
+
+
+def _default_edge_fix_fails(setup, path: str) -> str | None:
+    """Why the default edge fix cannot rewrite ``setup``'s vertex program, or None if it can.
+
+    A program that does not assemble at all gets None (its load reports the assembler's error);
+    one that assembles but has no routing instruction or free temporaries gets the reason,
+    also as a warning.
+    """
+    import warnings
+
+    from .edges import apply_edge_fix
+
+    text, source = get_path(path).vertex_program(setup)
+    try:
+        apply_edge_fix(text, centred_min_texture=(path == "geforce3"),
+                       centred_length_axis=(path in ("geforce3", "radeon8500")
+                                            and setup.table == "3d"), source=source)
+        return None
+    except ValueError as exc:
+        from gpuemu import ProgramError, vp
+        try:
+            vp.assemble(text, source=source)
+        except ProgramError:
+            return "the edge fix is off: the model's vertex program does not assemble"
+        note = f"the edge fix is off (the default could not apply it): {exc}"
+        warnings.warn(note, UserWarning, stacklevel=3)
+        return note
 
 
 class RenderError(ValueError):
@@ -387,7 +418,7 @@ class Renderer:
                length_size: int | None = None, min_texture_size: int = 32,
                precision: str | None = None, batch_cells: int = DEFAULT_BATCH_CELLS,
                ordering: str = "auto", progress=None, engine: str = "numba",
-               model_options: dict | None = None, edge_fix=False,
+               model_options: dict | None = None, edge_fix=None,
                reference_tol: float = 1e-6, force=(), recentre="auto") -> RenderResult:
         """Render one image. Parameters as :func:`render`."""
         if isinstance(force, str):
@@ -413,6 +444,9 @@ class Renderer:
                 lights=lights, edge_fix=edge_fix, **(model_options or {}))
         if path not in ALL_PATHS:
             raise RenderError(f"unknown path {path!r}; paths: {', '.join(ALL_PATHS)}")
+        edge_fix_asked = edge_fix is not None
+        if edge_fix is None:
+            edge_fix = DEFAULT_EDGE_FIX
         if isinstance(edge_fix, str):
             if edge_fix not in ("on", "off"):
                 raise RenderError(f"edge_fix must be 'on' or 'off', got {edge_fix!r}")
@@ -472,6 +506,15 @@ class Renderer:
                            edge_fix=edge_fix, origin=origin)
         try:
             setup = model_setup(model, req)
+            fix_note = None
+            if edge_fix and not edge_fix_asked and path != "reference":
+                fix_note = _default_edge_fix_fails(setup, path)
+                if fix_note is not None:
+                    # The fix was the default, not asked for: this model's program cannot take
+                    # it, so the model renders as the slides do (asked for, it is an error).
+                    edge_fix = False
+                    req.edge_fix = False
+                    setup = model_setup(model, req)
         except (ValueError, TypeError) as exc:
             raise RenderError(str(exc)) from None
         if path == "reference":
@@ -643,7 +686,7 @@ class Renderer:
                             "arithmetic)")
         elif setup.table is None:
             left_out.append("pre-integration table (no model uses one)")
-        notes = list(setup.notes)
+        notes = list(setup.notes) + ([fix_note] if fix_note else [])
         if setup.table is not None and path != "float":
             from .paths import table_texels
             if setup.shader is None:
@@ -781,7 +824,8 @@ def render(mesh=None, *, scalar: str | None = None, **kw) -> RenderResult:
     view : (azimuth, elevation) degrees
     zoom : float
     camera : Camera or path of a ``--json``/camera JSON file, optional
-        Overrides ``view`` and ``zoom``.
+        Overrides ``view`` and ``zoom``. Orthographic on every path but ``"raycast"``: a
+        perspective camera is refused there with a :class:`RenderError`.
     table_size : int
         Pre-integration table texels per scalar axis (power of two); ``length_size`` for the
         length axis (default the same).
@@ -794,8 +838,10 @@ def render(mesh=None, *, scalar: str | None = None, **kw) -> RenderResult:
     ordering : {"auto", "mpvo", "mpvonc", "centroid"}
     progress : bool or None
         Progress bar on stderr; None: only on a terminal.
-    edge_fix : bool or {"off", "on"}
-        The edge-artifact fix (:mod:`celproj.edges`); default off (the slides' method).
+    edge_fix : bool or {"off", "on"}, optional
+        The edge-artifact fix (:mod:`celproj.edges`); default on (:data:`DEFAULT_EDGE_FIX`;
+        the ray caster has no edge artifacts and takes none). ``"off"`` is the slides' method
+        as printed, with its edge artifacts.
     reference_tol : float
         Error bound of the reference path.
     force : sequence of str

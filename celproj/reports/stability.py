@@ -273,11 +273,13 @@ def stability_cases(size: int = 32, names=None) -> list[StabilityCase]:
 
     def parallel():
         m = box(4)
+        # The slides' method (edge fix off, explicitly: the renderer's default is on): the
+        # artifact lines are what this case shows; with the fix it is regular.
         return StabilityCase("parallel_faces", "box seen exactly along -z: faces with r . n = 0 "
-                             "(RCP of zero in the vertex program)", m,
+                             "(RCP of zero in the vertex program), the slides' method", m,
                              _axis_camera(size, px_per_unit=size * 0.75 + 0.1, start=4.3),
                              _tf(), bound=dict(BOUNDS["edge_on"]), metric="max",
-                             max_bound=None)
+                             max_bound=None, render_options={"edge_fix": "off"})
     add("parallel_faces", parallel)
 
     def on_centres(edge_fix=False):
@@ -292,7 +294,8 @@ def stability_cases(size: int = 32, names=None) -> list[StabilityCase]:
                                  render_options=fix)
         return StabilityCase(name, desc + " (the slides' method: centres on shared edges are "
                              "the edge artifact's exact case)", m, cam, _tf(),
-                             bound=dict(BOUNDS["edge_artifact"]), metric="max", max_bound=None)
+                             bound=dict(BOUNDS["edge_artifact"]), metric="max", max_bound=None,
+                             render_options={"edge_fix": "off"})
     add("vertices_on_pixel_centres", on_centres)
     add("vertices_on_pixel_centres_edge_fix", lambda: on_centres(True))
 

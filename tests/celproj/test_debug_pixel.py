@@ -158,7 +158,9 @@ def test_pixel_fragment_debugger_in_a_pseudo_terminal(mesh_file):
                        "sys.exit(main(sys.argv[1:]))", "debug-pixel", mesh_file, str(X), str(Y),
                        *ARGS, "--engine", "numpy", "--fragment", "0", "--debug"],
                       [(b"watch r5.b\n", [b"1: watch r5.b"]),
-                       (b"c\n", [b"MUL r5.b, r3.r, r4", b"watchpoint 1: r5.b:"]),
+                       # r5.b = l/D: MUL in the slides' program, MAD with the default edge
+                       # fix's texel-centred length axis (cellproj_radeon8500_edgefix.afs)
+                       (b"c\n", [b" r5.b, r3.r, r4", b"watchpoint 1: r5.b:"]),
                        (b"s\n", [b"SampleMap r0, r5.str", b"pass 2 begins"]),
                        (b"quit\n", [])], timeout=120)
     assert b"fragment 0 at (32, 30)" in out

@@ -285,7 +285,7 @@ def test_reference_path_agrees_with_the_test_ray_integration(small_box):
 
 def test_edge_fix_removes_the_edge_artifacts_on_the_float_path(small_box):
     tf = preset("cool to warm", small_box.scalar_range, extinction=3.0, ramp=True)
-    off = render(small_box, size=(48, 48), path="float", tf=tf)
+    off = render(small_box, size=(48, 48), path="float", tf=tf, edge_fix="off")
     on = render(small_box, size=(48, 48), path="float", tf=tf, edge_fix="on")
     ref = integrate(small_box, off.camera, tf, "ea")
     e_off = np.abs(off.pixels - ref).max(-1)
@@ -502,3 +502,65 @@ def test_a_perspective_camera_renders_on_the_ray_caster(tet):
     cam = perspective_camera(tet.bounds, 8, 8, 30.0, 20.0, fov_y=40.0)
     res = render(tet, camera=cam, path="raycast")
     assert res.stats["settings"]["path"] == "raycast" and res.image.shape == (8, 8, 4)
+
+
+@pytest.fixture(scope="module")
+def on_centres():
+    """box(4) seen along -z with every grid vertex on a pixel centre (32x32): edge-on faces
+    and shared edges through whole rows and columns of pixel centres, and its float64
+    reference image."""
+    from celproj.reports.stability import _reference, stability_cases
+    case = {c.name: c for c in stability_cases(32)}["vertices_on_pixel_centres"]
+    return case, _reference(case, 1e-7)[0], Renderer(case.mesh)
+
+
+@pytest.mark.parametrize("path, bound", [("geforce3", 0.02), ("radeon8500", 0.02),
+                                         ("float", 1e-4)])
+def test_the_edge_fix_is_the_default_and_off_is_the_slides_artifact(on_centres, path, bound):
+    # Before, the default was the slides' method: rays through shared edges lost the cell's
+    # segment (columns of pixels, errors up to 0.97 on the float path too).
+    case, ref, r = on_centres
+    kw = dict(path=path, camera=case.camera, tf=case.tf, size=(32, 32), progress=False)
+    default = r.render(**kw)
+    assert default.stats["settings"]["edge_fix"] == "on"
+    err = np.abs(default.pixels.astype(np.float64) - ref).max(axis=2)
+    assert err.max() <= bound
+    off = r.render(edge_fix="off", **kw)
+    assert off.stats["settings"]["edge_fix"] == "off"
+    err_off = np.abs(off.pixels.astype(np.float64) - ref).max(axis=2)
+    lost = err_off > 0.5
+    assert lost.sum() >= 100 and np.unique(np.nonzero(lost)[1]).size >= 8
+
+
+def test_the_ray_caster_takes_no_edge_fix_by_default(tet):
+    assert render(tet, path="raycast", size=(8, 8)).stats["settings"]["path"] == "raycast"
+    with pytest.raises(RenderError, match="does not use edge-fix"):
+        render(tet, path="raycast", size=(8, 8), edge_fix="on")
+
+
+def test_a_model_program_the_default_edge_fix_cannot_rewrite_renders_without_it(tet):
+    # A model of its own whose program has no routing instruction: the fix was not asked
+    # for, so the model renders as before (with a warning and a note); asked for, an error.
+    from celproj import models
+    from celproj.models import ADD, ModelSetup
+    from celproj.optical import EmissionOnly
+
+    text = "!!VP1.0\nDP4 o[HPOS].x, c[0], v[OPOS];\nDP4 o[HPOS].y, c[1], v[OPOS];\n" \
+           "DP4 o[HPOS].z, c[2], v[OPOS];\nDP4 o[HPOS].w, c[3], v[OPOS];\n" \
+           "MOV o[TEX0], v[TEX0];\nMOV o[COL0], v[COL0];\nEND\n"
+
+    def own(req):
+        return ModelSetup(name="own", optical=EmissionOnly(), tf=req.transfer_function(),
+                          vertex_program_text=text, blend=ADD, sort=False)
+
+    models.register("own-program-test", own)
+    try:
+        with pytest.warns(UserWarning, match="the edge fix is off .the default could not apply "
+                                             "it.*routing instruction"):
+            res = render(tet, size=(8, 8), model="own-program-test", path="float")
+        assert res.stats["settings"]["edge_fix"] == "off"
+        assert any(n.startswith("the edge fix is off") for n in res.stats["notes"])
+        with pytest.raises(RenderError, match="--edge-fix: .*routing instruction"):
+            render(tet, size=(8, 8), model="own-program-test", path="float", edge_fix="on")
+    finally:
+        models._REGISTRY.pop("own-program-test", None)

@@ -47,7 +47,10 @@ MESHES = {"celproj.generators.box(3)": lambda g: g.box(3),
           "celproj.generators.single_tetrahedron()": lambda g: g.single_tetrahedron()}
 
 
-def _render_case(path, model, mesh="celproj.generators.box(3)", prefix="render"):
+def _render_case(path, model, mesh="celproj.generators.box(3)", prefix="render",
+                 edge_fix="on"):
+    # edge_fix is recorded, not left to the default: "on" is the renderer's default, "off"
+    # the slides' programs as printed (the render_tet_* cases).
     return {
         "name": f"{prefix}_{path}_{model}",
         "ext": "exr" if path == "float" else "png",
@@ -55,12 +58,13 @@ def _render_case(path, model, mesh="celproj.generators.box(3)", prefix="render")
         "settings": {"kind": "render", "mesh": mesh, "path": path,
                      "model": model, "size": [SIZE, SIZE], "view": [30.0, 20.0], "zoom": 1.0,
                      "table_size": 16, "min_texture_size": 32, "engine": "numba",
+                     "edge_fix": edge_fix,
                      "image": "framebuffer RGBA, top row first (RenderResult.image)"},
     }
 
 
 CASES = [_render_case(p, m) for p in PATHS for m in MODELS] + [
-    _render_case(p, "ea", "celproj.generators.single_tetrahedron()", "render_tet")
+    _render_case(p, "ea", "celproj.generators.single_tetrahedron()", "render_tet", "off")
     for p in PATHS] + [
     {"name": "listing_ray_parameter", "ext": "exr", "thresholds": FLOAT_WIDE.to_json(),
      "settings": {"kind": "vp", "programs": [
@@ -137,7 +141,7 @@ def _render(s):
     r = celproj.render(mesh, size=tuple(s["size"]), path=s["path"], model=s["model"],
                        view=tuple(s["view"]), zoom=s["zoom"], table_size=s["table_size"],
                        min_texture_size=s["min_texture_size"], engine=s["engine"],
-                       progress=False, **extra)
+                       edge_fix=s["edge_fix"], progress=False, **extra)
     return np.ascontiguousarray(r.image, np.float32)
 
 

@@ -135,6 +135,7 @@ from gpuemu import imageio
 if sys.argv[2] == "named":
     imageio._open_unnamed = lambda folder: None      # as on a file system without O_TMPFILE
 a = np.random.default_rng(0).random((512, 512, 4)).astype(np.float32)
+imageio.write_png(sys.argv[1], a)          # the target exists before the kills begin
 print("ready", flush=True)
 while True:
     imageio.write_png(sys.argv[1], a)
