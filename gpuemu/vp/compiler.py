@@ -9,32 +9,54 @@ The generated code has one loop over lanes and, inside it, one float32 local per
 component that is read (``R3_x``, ``v0_w``, ``o7_y``); there is no per-lane opcode dispatch.
 Swizzles become local renames, negations appear only where a source is negated, write masks
 only compute the components written, and instructions whose results reach no consumed output
-(:func:`gpuemu.vp.interpreter.liveness`) are not generated at all. Every operation calls the
-scalar functions of :mod:`gpuemu.vp.ops`, the same semantics the NumPy interpreter uses, so
-the two engines give bit-identical results.
+(:func:`gpuemu.vp.interpreter.liveness`) are not generated at all. Each result component is
+its :data:`gpuemu.vp.semantics.TABLE` term printed as nested calls of the element functions
+(``fadd_n(fmul_n(s0x, s1x), s2x)``), the same functions the NumPy interpreter evaluates on
+arrays, so the two engines give bit-identical results.
+
+The lane loop vectorises (LLVM, AVX2: eight lanes per instruction):
+
+* the element functions are branch-free (selects), and so is the generated code: a relative
+  read ``c[A0.x + k]`` loads from a clamped index and selects 0 for an out-of-range one;
+* attributes and results are ``(N, 4)`` float32 arrays passed as one-dimensional arrays of
+  4-float records (:data:`RECORD`, a view: no copy), so a lane's components lie at a constant
+  16-byte stride that LLVM de-interleaves; the lane index is unsigned (``n`` is passed as
+  uint64), so Numba emits no negative-index wraparound that would hide the stride;
+* the kernel is compiled with :class:`gpuemu._elementwise.NoAliasPipeline` (its arrays never
+  overlap: results are fresh, attributes and parameters are only read), without which LLVM
+  cannot reorder the parameter reads of relative addressing around the result stores;
+* attributes are flushed (denormal -> signed zero) as the kernel loads them, so the caller's
+  float32 arrays are used as they are, without a flushed copy.
 """
 from __future__ import annotations
 
 import numba
 import numpy as np
 
+from .._elementwise import NoAliasPipeline
 from .._kernel_cache import KernelCache, jit_generated, run_lanes
-from . import ir, ops
+from . import ir, semantics
 from .interpreter import liveness, source_components
 
-__all__ = ["CompiledKernel", "compile_program", "generate_source", "cache_info", "clear_cache"]
+__all__ = ["CompiledKernel", "compile_program", "generate_source", "cache_info", "clear_cache",
+           "RECORD", "records"]
 
 _XYZW = "xyzw"
 _CACHE = KernelCache()
 
-_NAMESPACE = {
-    "np": np, "numba": numba, "prange": numba.prange,
-    "ZERO": ops.ZERO, "ONE": ops.ONE,
-    "fadd_n": ops.add_s, "fmul_n": ops.mul_s, "fadd_z": ops.add_rz_s, "fmul_z": ops.mul_rz_s,
-    "rcp_s": ops.rcp_s, "rsq_s": ops.rsq_s, "rcc_s": ops.rcc_s, "min_s": ops.min_s,
-    "max_s": ops.max_s, "slt_s": ops.slt_s, "sge_s": ops.sge_s, "abs_s": ops.abs_s,
-    "arl_s": ops.arl_s, "exp_s": ops.exp_s, "log_s": ops.log_s, "lit_z_s": ops.lit_z_s,
-}
+#: One vertex's four float32 components: the element type of attribute and result arrays in
+#: the kernel (an (N, 4) float32 C-contiguous array viewed as (N,) records).
+RECORD = np.dtype([("x", np.float32), ("y", np.float32), ("z", np.float32), ("w", np.float32)])
+
+_NAMESPACE = {"np": np, "numba": numba, "prange": numba.prange, "ZERO": semantics.ZERO,
+              "ONE": semantics.ONE, **semantics.ELEMENTS}
+
+
+def records(a: np.ndarray) -> np.ndarray:
+    """``(N, 4)`` float32 values as ``(N,)`` :data:`RECORD` (a view when ``a`` is float32 and
+    C-contiguous, else a converted copy)."""
+    a = np.ascontiguousarray(a, dtype=np.float32)
+    return a.view(RECORD).reshape(a.shape[0])
 
 
 class CompiledKernel:
@@ -63,23 +85,34 @@ class CompiledKernel:
 
         Parameters
         ----------
-        attribs : dict int -> numpy.ndarray (n, 4) float32 (C-contiguous)
-        params : numpy.ndarray (96, 4) float32 (written in place by a VSP kernel)
+        attribs : dict int -> numpy.ndarray (n, 4)
+            Float32 C-contiguous arrays are read in place (anything else is converted);
+            denormals need not be flushed (the kernel flushes what it loads).
+        params : numpy.ndarray (96, 4) float32, flushed
+            Written in place by a VSP kernel; must not share memory with an attribute array.
 
         Returns
         -------
-        dict int -> numpy.ndarray (n, 4) float32 for :attr:`outputs`.
+        dict int -> numpy.ndarray (n, 4) float32 for :attr:`outputs` (fresh arrays).
         """
-        default = np.broadcast_to(np.array([0, 0, 0, 1], np.float32), (max(n, 1), 4))
-        args = [np.ascontiguousarray(attribs[i]) if i in attribs else np.ascontiguousarray(default)
-                for i in self.attribs]
+        default = None
+        args = []
+        for i in self.attribs:
+            a = attribs.get(i)
+            if a is None:
+                if default is None:
+                    default = np.empty((n, 4), np.float32)
+                    default[:] = (0.0, 0.0, 0.0, 1.0)
+                a = default
+            args.append(records(a))
         outs = [np.empty((n, 4), np.float32) for _ in self.outputs]
+        rec = [o.view(RECORD).reshape(n) for o in outs]
         if self.state_program or n == 0:
-            self.func(n, params, *args, *outs)      # a VSP writes params: one call, in order
+            self.func(np.uint64(n), params, *args, *rec)   # a VSP writes params: one call, in order
         else:
             # vertices are independent (params only read): threads on contiguous chunks
-            run_lanes(lambda a, b: self.func(b - a, params, *[x[a:b] for x in args],
-                                             *[o[a:b] for o in outs]), n)
+            run_lanes(lambda a, b: self.func(np.uint64(b - a), params, *[x[a:b] for x in args],
+                                             *[o[a:b] for o in rec]), n)
         return dict(zip(self.outputs, outs))
 
 
@@ -94,23 +127,64 @@ def _src_expr_base(src: ir.SrcReg, comp: int, state_program: bool) -> str:
     return f"c{src.index}_{_XYZW[c]}"
 
 
+def _printer(rounding: str):
+    """``expr(term, names)``: a :data:`~.semantics.TABLE` term as nested calls."""
+    arith = semantics.ARITHMETIC[rounding]
+
+    def expr(term, names: dict) -> str:
+        if isinstance(term, semantics.Src):
+            return names[term.k][term.comp]
+        if isinstance(term, semantics.Const):
+            return term.name
+        fn = arith[term.fn] if isinstance(term.fn, str) else term.fn
+        call = f"{fn.__name__}({', '.join(expr(a, names) for a in term.args)})"
+        return call if term.out is None else f"{call}[{term.out}]"
+    return expr
+
+
+def _results(op: str, want, names: dict, expr, body: list, tag: str) -> dict:
+    """Result expressions ``{c: str}``; a call shared by several components (DP4's sum) or
+    returning a tuple (EXP, LOG) is computed once into ``h<tag>_<j>`` (a name per
+    instruction: Numba gives a name one type)."""
+    terms = semantics.terms_for(op, want)
+    uses: dict = {}
+    for t in terms.values():
+        if isinstance(t, semantics.Call):
+            uses[t.base] = uses.get(t.base, 0) + 1
+    hoisted: dict = {}
+    res = {}
+    for c, t in terms.items():
+        if isinstance(t, semantics.Call) and (uses[t.base] > 1 or t.out is not None):
+            name = hoisted.get(t.base)
+            if name is None:
+                name = hoisted[t.base] = f"h{tag}_{len(hoisted)}"
+                body.append(f"{name} = {expr(t.base, names)}")
+            res[c] = name if t.out is None else f"{name}[{t.out}]"
+        else:
+            res[c] = expr(t, names)
+    return res
+
+
 def generate_source(program: ir.Program, consumed_outputs=(), rounding: str = "nearest",
                     parallel: bool = False, eliminate: bool = True) -> tuple:
     """Straight-line kernel source for ``program``.
+
+    The kernel is ``vp_kernel(n, P, v<i>..., o<j>...)``: ``n`` (uint64) lanes, ``P`` the
+    (96, 4) float32 parameters, then one (n,) :data:`RECORD` array per attribute read (in
+    ``attribs`` order) and per result written (``outputs`` order).
 
     Returns
     -------
     (source, attribs, outputs) : (str, tuple of int, tuple of int)
     """
-    ops._check_rounding(rounding)
+    semantics.check_rounding(rounding)
     state_program = program.is_state_program
     consumed = sorted(set(consumed_outputs))
     if eliminate:
         wants = liveness(program, consumed)
     else:
         wants = tuple(frozenset(_XYZW.index(ch) for ch in ins.dst.mask) for ins in program.instructions)
-    fadd = "fadd_z" if rounding == "zero" else "fadd_n"
-    fmul = "fmul_z" if rounding == "zero" else "fmul_n"
+    expr = _printer(rounding)
 
     body = []
     read_attr = {}     # index -> set of components
@@ -122,28 +196,31 @@ def generate_source(program: ir.Program, consumed_outputs=(), rounding: str = "n
     for n_ins, (ins, want) in enumerate(zip(program.instructions, wants)):
         if not want:
             continue
+        op = semantics.TABLE[ins.opcode]
         body.append(f"# {n_ins}: {ins.opcode} -> {ins.dst.file}[{ins.dst.index}].{ins.dst.mask}")
         s = []
         for k, src in enumerate(ins.srcs):
             logical = sorted(source_components(ins.opcode, k, want))
             names = {}
-            negate = src.negate and ins.opcode != "ABS"     # ABS's RTL applies no negation
+            negate = src.negate and op.negate
             if not logical:
                 s.append(names)
                 continue
             if src.file == "c" and src.relative:
+                # branch-free: load from a clamped index, select 0 out of range (item 12)
                 uses_a0 = True
                 body.append(f"ia = A0 + ({src.index})")
-                body.append(f"if ia >= 0 and ia < {ir.NUM_PARAMS}:")
+                body.append(f"ok = (ia >= 0) & (ia < {ir.NUM_PARAMS})")
+                body.append("ib = ia if ok else 0")
+                # every load before the selects: with loads and selects interleaved LLVM's
+                # cost model declines to vectorise the loop
                 for comp in logical:
-                    body.append(f"    s{k}{_XYZW[comp]} = P[ia, {src.swizzle[comp]}]")
-                body.append("else:")
-                for comp in logical:
-                    body.append(f"    s{k}{_XYZW[comp]} = ZERO")
+                    body.append(f"g{k}{_XYZW[comp]} = P[ib, {src.swizzle[comp]}]")
                 for comp in logical:
                     nm = f"s{k}{_XYZW[comp]}"
-                    if negate:
-                        body.append(f"{nm} = -{nm}")
+                    g = f"g{k}{_XYZW[comp]}"
+                    body.append(f"{nm} = -({g} if ok else ZERO)" if negate else
+                                f"{nm} = {g} if ok else ZERO")
                     names[comp] = nm
             else:
                 for comp in logical:
@@ -160,63 +237,10 @@ def generate_source(program: ir.Program, consumed_outputs=(), rounding: str = "n
                     names[comp] = nm
             s.append(names)
 
-        res = {}
-        op = ins.opcode
-        if op == "MOV":
-            for c in want:
-                res[c] = s[0][c]
-        elif op in ("MUL", "ADD", "SUB", "MIN", "MAX", "SLT", "SGE"):
-            for c in want:
-                a, b = s[0][c], s[1][c]
-                res[c] = {"MUL": f"{fmul}({a}, {b})", "ADD": f"{fadd}({a}, {b})",
-                          "SUB": f"{fadd}({a}, -{b})", "MIN": f"min_s({a}, {b})",
-                          "MAX": f"max_s({a}, {b})", "SLT": f"slt_s({a}, {b})",
-                          "SGE": f"sge_s({a}, {b})"}[op]
-        elif op == "MAD":
-            for c in want:
-                res[c] = f"{fadd}({fmul}({s[0][c]}, {s[1][c]}), {s[2][c]})"
-        elif op == "ABS":
-            for c in want:
-                res[c] = f"abs_s({s[0][c]})"
-        elif op in ("DP3", "DP4", "DPH"):
-            t, u = s[0], s[1]
-            e = f"{fadd}({fadd}({fmul}({t[0]}, {u[0]}), {fmul}({t[1]}, {u[1]})), {fmul}({t[2]}, {u[2]}))"
-            if op == "DP4":
-                e = f"{fadd}({e}, {fmul}({t[3]}, {u[3]}))"
-            elif op == "DPH":
-                e = f"{fadd}({e}, {u[3]})"
-            body.append(f"d = {e}")
-            for c in want:
-                res[c] = "d"
-        elif op == "DST":
-            for c in want:
-                res[c] = {0: "ONE", 1: f"{fmul}({s[0].get(1)}, {s[1].get(1)})",
-                          2: s[0].get(2), 3: s[1].get(3)}[c]
-        elif op == "LIT":
-            for c in want:
-                if c in (0, 3):
-                    res[c] = "ONE"
-                elif c == 1:
-                    res[c] = f"(ZERO if {s[0][0]} < ZERO else {s[0][0]})"
-                else:
-                    res[c] = f"lit_z_s({s[0][0]}, {s[0][1]}, {s[0][3]})"
-        elif op in ("RCP", "RSQ", "RCC"):
-            body.append(f"d = {op.lower()}_s({s[0][0]})")
-            for c in want:
-                res[c] = "d"
-        elif op in ("EXP", "LOG"):
-            if want & {0, 1, 2}:
-                body.append(f"q0, q1, q2 = {op.lower()}_s({s[0][0]})")
-            for c in want:
-                res[c] = "ONE" if c == 3 else f"q{c}"
-        elif op == "ARL":
-            res[0] = f"arl_s({s[0][0]})"
-        else:  # pragma: no cover
-            raise ValueError(f"unknown opcode {op}")
-
         # All sources are in s* locals: compute every result before the first store.
+        res = _results(ins.opcode, want, s, expr, body, str(n_ins))
         d = ins.dst
-        if d.file == "A":
+        if op.destination == "address":
             body.append(f"A0 = {res[0]}")
             continue
         for c in sorted(res):
@@ -251,12 +275,12 @@ def generate_source(program: ir.Program, consumed_outputs=(), rounding: str = "n
             lines.append(ind + f"o{j}_{_XYZW[ch]} = {'ONE' if ch == 3 else 'ZERO'}")
     for i in attribs:
         for ch in sorted(read_attr[i]):
-            lines.append(ind + f"v{i}_{_XYZW[ch]} = v{i}[i, {ch}]")
+            lines.append(ind + f"v{i}_{_XYZW[ch]} = flush(v{i}[i].{_XYZW[ch]})")
     for line in body:
         lines.append(ind + line)
     for j in outputs:
         for ch in range(4):
-            lines.append(ind + f"o{j}[i, {ch}] = o{j}_{_XYZW[ch]}")
+            lines.append(ind + f"o{j}[i].{_XYZW[ch]} = o{j}_{_XYZW[ch]}")
     lines.append("    return 0")
     return "\n".join(lines) + "\n", attribs, outputs
 
@@ -283,7 +307,7 @@ def _build(program: ir.Program, consumed: tuple, rounding: str, parallel: bool) 
     source, attribs, outputs = generate_source(program, consumed, rounding, parallel)
     func = jit_generated(source, "vp_kernel", _NAMESPACE, "vp", f"<vp kernel {program.source}>",
                          fastmath=False, error_model="numpy", parallel=bool(parallel),
-                         nogil=True)
+                         nogil=True, pipeline_class=NoAliasPipeline)
     return CompiledKernel(source, attribs, outputs, func, program.is_state_program)
 
 

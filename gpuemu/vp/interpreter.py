@@ -2,7 +2,8 @@
 
 Mesa style: every register is channel-major, shape ``(4, n)`` float32 (one row per component,
 one column per lane, i.e. per vertex). :func:`fetch` applies swizzle and negation, the
-operation (from :mod:`gpuemu.vp.ops`) computes a temporary, and :func:`store` applies the
+operation (its entry of :data:`gpuemu.vp.semantics.TABLE`, evaluated on arrays) computes a
+temporary, and :func:`store` applies the
 write mask, so ``MUL R0, R0, R0.yzxw`` reads the old R0 (FAITHFULNESS 9-10).
 
 The same :func:`step` runs one instruction for :func:`run` (all lanes, in chunks that stay in
@@ -19,7 +20,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from . import ir, ops
+from . import ir, semantics
 
 __all__ = [
     "COMPONENTWISE", "liveness", "source_components", "State", "new_state", "fetch", "step",
@@ -28,38 +29,24 @@ __all__ = [
 
 CHUNK = 16384          # lanes per pass: (4, CHUNK) float32 rows stay in L2 cache
 
-COMPONENTWISE = frozenset({"MOV", "MUL", "ADD", "MAD", "MIN", "MAX", "SLT", "SGE", "SUB", "ABS"})
+
+def _sources_of(term) -> set:
+    found: set = set()
+    semantics._refs(term, found)
+    return found
+
+
+#: Opcodes whose result component c reads only component c of each source.
+COMPONENTWISE = frozenset(
+    op for op, d in semantics.TABLE.items()
+    if all(t is not None and all(r.comp == c for r in _sources_of(t)) for c, t in enumerate(d.results)))
 _XYZW = "xyzw"
 
 
 def source_components(opcode: str, k: int, result: frozenset) -> frozenset:
     """Logical components (after swizzle, 0..3) of source ``k`` that the operation reads to
-    produce the ``result`` components (0..3) of its destination."""
-    if not result:
-        return frozenset()
-    if opcode in COMPONENTWISE:
-        return result
-    if opcode == "DP3":
-        return frozenset({0, 1, 2})
-    if opcode == "DP4":
-        return frozenset({0, 1, 2, 3})
-    if opcode == "DPH":
-        return frozenset({0, 1, 2}) if k == 0 else frozenset({0, 1, 2, 3})
-    if opcode == "DST":
-        if k == 0:
-            return frozenset(c for c in (1, 2) if c in result)
-        return frozenset(c for c in (1, 3) if c in result)
-    if opcode == "LIT":
-        need = set()
-        if 1 in result:
-            need.add(0)
-        if 2 in result:
-            need |= {0, 1, 3}
-        return frozenset(need)
-    if opcode in ("EXP", "LOG"):
-        return frozenset({0}) if result & {0, 1, 2} else frozenset()
-    # RCP, RSQ, RCC, ARL: one scalar
-    return frozenset({0})
+    produce the ``result`` components (0..3) of its destination (from the semantics table)."""
+    return semantics.source_components(opcode, k, result)
 
 
 def liveness(program: ir.Program, consumed_outputs) -> tuple:
@@ -194,61 +181,11 @@ def fetch(state: State, src: ir.SrcReg, logical) -> tuple:
 
 
 def _compute(opcode: str, s: list, want, rounding: str) -> dict:
-    """Result components ``{c: value}`` of one operation; ``s`` are fetched source lists."""
-    out = {}
-    if opcode == "MOV":
-        for c in want:
-            out[c] = s[0][c]
-    elif opcode in ("MUL", "ADD", "SUB", "MIN", "MAX", "SLT", "SGE"):
-        fn = {"MUL": lambda a, b: ops.mul(a, b, rounding), "ADD": lambda a, b: ops.add(a, b, rounding),
-              "SUB": lambda a, b: ops.sub(a, b, rounding), "MIN": ops.vmin, "MAX": ops.vmax,
-              "SLT": ops.slt, "SGE": ops.sge}[opcode]
-        for c in want:
-            out[c] = fn(s[0][c], s[1][c])
-    elif opcode == "MAD":
-        for c in want:
-            out[c] = ops.mad(s[0][c], s[1][c], s[2][c], rounding)
-    elif opcode == "ABS":
-        for c in want:
-            out[c] = ops.absolute(s[0][c])
-    elif opcode in ("DP3", "DP4", "DPH"):
-        fn = {"DP3": ops.dp3, "DP4": ops.dp4, "DPH": ops.dph}[opcode]
-        r = fn(s[0], s[1], rounding)
-        for c in want:
-            out[c] = r
-    elif opcode == "DST":
-        if 0 in want:
-            out[0] = ops.ONE
-        if 1 in want:
-            out[1] = ops.mul(s[0][1], s[1][1], rounding)
-        if 2 in want:
-            out[2] = s[0][2]
-        if 3 in want:
-            out[3] = s[1][3]
-    elif opcode == "LIT":
-        if 0 in want:
-            out[0] = ops.ONE
-        if 3 in want:
-            out[3] = ops.ONE
-        if 1 in want:
-            out[1] = np.where(s[0][0] < 0, ops.ZERO, s[0][0])
-        if 2 in want:
-            out[2] = ops.lit(s[0])[1]
-    elif opcode in ("RCP", "RSQ", "RCC"):
-        r = {"RCP": ops.rcp, "RSQ": ops.rsq, "RCC": ops.rcc}[opcode](s[0][0])
-        for c in want:
-            out[c] = r
-    elif opcode in ("EXP", "LOG"):
-        xyz = None
-        if want & {0, 1, 2}:
-            xyz = (ops.exp if opcode == "EXP" else ops.log)(s[0][0])
-        for c in want:
-            out[c] = ops.ONE if c == 3 else xyz[c]
-    elif opcode == "ARL":
-        out[0] = ops.arl(s[0][0])
-    else:  # pragma: no cover - the parser admits no other opcode
-        raise ValueError(f"unknown opcode {opcode}")
-    return out
+    """Result components ``{c: value}`` of one operation (its :data:`~.semantics.TABLE`
+    entry evaluated on arrays); ``s`` are the fetched source lists."""
+    memo: dict = {}
+    return {c: semantics.evaluate(term, s, rounding, memo)
+            for c, term in semantics.terms_for(opcode, want).items()}
 
 
 def step(state: State, ins: ir.Instruction, want, record: dict | None = None) -> None:
@@ -270,7 +207,7 @@ def step(state: State, ins: ir.Instruction, want, record: dict | None = None) ->
     reads = []
     for k, src in enumerate(ins.srcs):
         logical = source_components(ins.opcode, k, frozenset(want))
-        if ins.opcode == "ABS" and src.negate:
+        if src.negate and not semantics.TABLE[ins.opcode].negate:
             # ABS's RTL applies no source negation (VP1.1 2.14.1.10.21).
             src = ir.SrcReg(src.file, src.index, src.relative, src.swizzle, False, src.pos)
         vals, info = fetch(state, src, logical)

@@ -52,8 +52,12 @@ def _output_index(key) -> int:
     return i
 
 
-def prepare_attribs(inputs) -> tuple:
-    """Attribute arrays -> ({index: (n, 4) float32 flushed}, n)."""
+def prepare_attribs(inputs, flush: bool = True) -> tuple:
+    """Attribute arrays -> ({index: (n, 4) float32 C-contiguous}, n).
+
+    ``flush=False`` leaves denormals in place (the compiled kernel flushes what it loads):
+    float32 C-contiguous (N, 4) arrays are then passed on without a copy.
+    """
     attribs = {}
     n = None
     for key, value in (inputs or {}).items():
@@ -78,7 +82,11 @@ def prepare_attribs(inputs) -> tuple:
             n = a.shape[0]
         elif a.shape[0] != n:
             raise ValueError(f"vertex attribute {key!r} has {a.shape[0]} vertices, others {n}")
-        attribs[i] = np.ascontiguousarray(ops.flush_denormals(a))
+        if flush:
+            attribs[i] = np.ascontiguousarray(ops.flush_denormals(a))
+        else:
+            with np.errstate(all="ignore"):
+                attribs[i] = np.ascontiguousarray(a, dtype=np.float32)
     return attribs, (0 if n is None else n)
 
 
@@ -273,7 +281,8 @@ class VertexProgram:
             raise ValueError(f"{self.source}: a !!VSP1.0 program is run with execute(), not run()")
         _check_engine(engine)
         ops._check_rounding(rounding)
-        attribs, n = prepare_attribs(inputs)
+        # the kernel flushes the attributes it loads: no flushed copy for the numba engine
+        attribs, n = prepare_attribs(inputs, flush=engine == "numpy")
         consumed = self._consumed(outputs)
         p = prepare_params(params)
         hpos = ir.OUTPUT_INDEX["HPOS"]
@@ -296,7 +305,9 @@ class VertexProgram:
                 modelview = mats.get("MODELVIEW", eye) if modelview is None else modelview
                 projection = mats.get("PROJECTION", eye) if projection is None else projection
             pos = attribs.get(0)
-            if pos is None:
+            if pos is not None:
+                pos = ops.flush_denormals(pos)
+            else:
                 pos = np.tile(np.array([0, 0, 0, 1], np.float32), (n, 1))
             result["HPOS"] = fixed_function_position(pos, modelview, projection)
         return result
