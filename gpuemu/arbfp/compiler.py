@@ -6,25 +6,67 @@ instructions and the sizes of the attribute/parameter/temporary files). Attribut
 values, parameters, textures and lambdas are data passed at run time, so all values of
 ``program.env``/``local``/state and all textures share one compilation.
 
-The kernel loops over fragments; inside, each register component read is a float32 local
-(``t3_x``, ``a0_w``, ``p5_y``, ``o0_z``). Swizzles are renames, negations appear only where a
-source is negated, write masks compute only the components written. Every operation is the
-same float32 operation, in the same order, as :mod:`gpuemu.arbfp.ops`' NumPy functions (or a
-call of its scalar ``_s`` twin), so both engines give bit-identical results. Texture lookups
-call :func:`gpuemu.texture.kernels.sample_inline` on the unit's packed texture.
+Inside the lane loop each register component read is a float32 local (``t3_x``, ``a0_w``,
+``p5_y``, ``o0_z``). Swizzles are renames, negations appear only where a source is negated,
+write masks compute only the components written. Each result component is its
+:data:`gpuemu.arbfp.semantics.TABLE` term printed as nested calls of the element functions
+the interpreter evaluates on arrays, so both engines give bit-identical results. Texture
+lookups call :func:`gpuemu.texture.kernels.sample` (or ``sample_inline``) on the unit's
+packed texture.
+
+One fragment's program as code: :func:`lane_source`
+----------------------------------------------------
+
+``lane_source(program, names=LaneNames(), inline_textures=False)`` returns a
+:class:`LaneSource` for *one* fragment, for a kernel that inlines the program into its own
+loop (a fused per-draw kernel); :func:`generate_source` builds the ``"numba"`` engine's kernel
+from it (``setup`` before a ``for i in range(n):`` loop around ``lines``), so the two are
+identical by construction. ``lines, namespace, data_args = lane_source(...)`` unpacks the
+main parts.
+
+* :class:`LaneNames` says where the lane's inputs come from and where its results go, as
+  format strings: ``attrib`` (an expression for component ``{comp}`` of attribute register
+  ``{index}``, an index into ``program.attribs``; default ``"A[{index}, i, {comp}]"``),
+  ``param`` (parameter ``{index}`` of ``program.params``, component ``{comp}``: read once, in
+  ``setup``; default ``"P[{index}, {comp}]"``), ``lod`` (lambda' of texture unit ``{unit}``:
+  ``"lam{unit}[i]"``), ``texture`` (the five kernel arguments of unit ``{unit}``: texels,
+  levels, integer and float parameters of its
+  :class:`~gpuemu.texture.kernels.PackedTexture` and its :data:`FORMAT_CODES` code;
+  ``"tx{unit}" "lv{unit}" "ip{unit}" "fq{unit}" "fm{unit}"``), ``max_bias`` (TXB's bias
+  clamp, ``"maxb"``); ``color`` / ``depth`` (the locals that hold result.color / result.depth
+  component ``{comp}`` after the lines: ``"o0_{comp}"``, ``"o1_{comp}"``) and ``keep`` (a
+  local bool, False when KIL discarded the fragment: ``"kp"``); ``prefix`` is put before every
+  other local the lines use (temporaries ``t<k>_<c>``, sources, results), so that they do not
+  clash with the enclosing kernel's names.
+* ``lines`` (tuple of str, without indentation) compute the lane: they set ``keep`` first,
+  then every result component (result.color always; result.depth components only when the
+  program writes result.depth).
+* ``setup`` (tuple of str) must run once before the lane loop: parameter loads into
+  ``<prefix>p<index>_<comp>`` locals and a 4-float scratch buffer ``<prefix>buf<unit>`` per
+  texture unit sampled.
+* ``namespace`` (dict): the globals the lines call (element functions, ``sample``,
+  ``expand``, ``ZERO``, ``ONE``, ``np``); merge it into the kernel's globals.
+* ``data_args`` (tuple of str): the names the lines and setup read that the enclosing
+  function must bind (its parameters): the parameter array (``P``) when a parameter is read,
+  the attribute and lambda arrays named by the templates, each sampled unit's texture
+  arguments, and the bias clamp when TXB is used. ``units`` lists the texture units sampled
+  (live texture instructions only).
 """
 from __future__ import annotations
+
+import re
+from dataclasses import dataclass
 
 import numba
 import numpy as np
 
 from .._kernel_cache import KernelCache, jit_generated
 from ..texture import kernels as texkernels
-from . import ir, ops
+from . import ir, semantics
 from .interpreter import source_components
 
-__all__ = ["CompiledKernel", "compile_program", "generate_source", "liveness", "cache_info",
-           "clear_cache", "FORMAT_CODES", "expand_s"]
+__all__ = ["CompiledKernel", "compile_program", "generate_source", "lane_source", "LaneNames",
+           "LaneSource", "liveness", "cache_info", "clear_cache", "FORMAT_CODES", "expand_s"]
 
 _XYZW = "xyzw"
 _CACHE = KernelCache()
@@ -34,8 +76,8 @@ FORMAT_CODES = {None: 0, "ALPHA": 1, "LUMINANCE": 2, "LUMINANCE_ALPHA": 3, "INTE
                 "RGB": 5, "RGBA": 6, "HILO": 7, "DSDT": 7, "DSDT_MAG": 7,
                 "DSDT_MAG_INTENSITY": 8}
 
-ZERO = ops.ZERO
-ONE = ops.ONE
+ZERO = semantics.ZERO
+ONE = semantics.ONE
 
 
 @numba.njit(fastmath=False, error_model="numpy", nogil=True)
@@ -62,12 +104,7 @@ def expand_s(fm, b0, b1, b2, b3):
 
 _NAMESPACE = {
     "np": np, "ZERO": ZERO, "ONE": ONE, "sample": texkernels.sample,
-    "sample_inline": texkernels.sample_inline, "expand": expand_s,
-    "rcp_s": ops.rcp_s, "rsq_s": ops.rsq_s, "flr_s": ops.flr_s, "frc_s": ops.frc_s,
-    "min_s": ops.min_s, "max_s": ops.max_s, "sge_s": ops.sge_s, "slt_s": ops.slt_s,
-    "cmp_s": ops.cmp_s, "abs_s": ops.abs_s, "sat_s": ops.sat_s, "lrp_s": ops.lrp_s,
-    "ex2_s": ops.ex2_s, "lg2_s": ops.lg2_s, "pow_s": ops.pow_s, "sin_s": ops.sin_s,
-    "cos_s": ops.cos_s, "lit_z_s": ops.lit_z_s,
+    "sample_inline": texkernels.sample_inline, "expand": expand_s, **semantics.ELEMENTS,
 }
 
 
@@ -167,160 +204,233 @@ def liveness(program: ir.Program) -> tuple:
     return tuple(out)
 
 
-def _base(src: ir.SrcReg, comp: int, used: dict) -> str:
-    c = src.swizzle[comp]
-    prefix = {"temp": "t", "attrib": "a", "param": "p"}[src.file]
-    used.setdefault(src.file, set()).add((src.index, c))
-    return f"{prefix}{src.index}_{_XYZW[c]}"
+@dataclass(frozen=True)
+class LaneNames:
+    """Where one lane's inputs come from and where its results go (see the module docstring).
+
+    Every field is a format string; the defaults are the ``"numba"`` engine's kernel.
+    """
+
+    attrib: str = "A[{index}, i, {comp}]"
+    param: str = "P[{index}, {comp}]"
+    lod: str = "lam{unit}[i]"
+    texture: tuple = ("tx{unit}", "lv{unit}", "ip{unit}", "fq{unit}", "fm{unit}")
+    max_bias: str = "maxb"
+    color: str = "o0_{comp}"
+    depth: str = "o1_{comp}"
+    keep: str = "kp"
+    prefix: str = ""
 
 
-def generate_source(program: ir.Program, inline_textures: bool = False) -> tuple:
-    """Straight-line kernel source for ``program``.
+class LaneSource:
+    """One fragment's program as source lines (:func:`lane_source`).
 
-    ``inline_textures`` calls :func:`gpuemu.texture.kernels.sample_inline` (inlined at Numba
-    IR level: faster lookups, seconds more compile time per texture instruction) instead of
-    the shared compiled :func:`~gpuemu.texture.kernels.sample`.
+    Attributes
+    ----------
+    lines : tuple of str
+    namespace : dict
+    data_args : tuple of str
+    setup : tuple of str
+    units : tuple of int
+    writes_depth : bool
+
+    Iterating gives ``(lines, namespace, data_args)``.
+    """
+
+    def __init__(self, lines, namespace, data_args, setup, units, writes_depth):
+        self.lines = tuple(lines)
+        self.namespace = dict(namespace)
+        self.data_args = tuple(data_args)
+        self.setup = tuple(setup)
+        self.units = tuple(units)
+        self.writes_depth = bool(writes_depth)
+
+    def __iter__(self):
+        return iter((self.lines, self.namespace, self.data_args))
+
+
+def _names_in(template: str, **fields) -> set:
+    """The identifiers an expression template refers to (array names to bind)."""
+    text = template.format(**fields)
+    return set(re.findall(r"[A-Za-z_]\w*", text)) - {"i"}
+
+
+def _expr(term, names: dict) -> str:
+    if isinstance(term, semantics.Src):
+        return names[term.k][term.comp]
+    if isinstance(term, semantics.Const):
+        return term.name
+    return f"{term.fn.__name__}({', '.join(_expr(a, names) for a in term.args)})"
+
+
+def lane_source(program: ir.Program, names: LaneNames = LaneNames(),
+                inline_textures: bool = False) -> LaneSource:
+    """The code of one fragment of ``program`` (see the module docstring).
+
+    Parameters
+    ----------
+    program : ir.Program
+    names : LaneNames
+    inline_textures : bool
+        Call :func:`gpuemu.texture.kernels.sample_inline` (inlined at Numba IR level: faster
+        lookups, seconds more compile time per texture instruction) instead of the shared
+        compiled :func:`~gpuemu.texture.kernels.sample`.
 
     Returns
     -------
-    (source, units) : (str, tuple of int)
+    LaneSource
     """
+    px = names.prefix
     body = []
-    used: dict = {}
+    params_read = set()
+    attribs_read = set()
+    data = []
+
+    def need(name: str) -> None:
+        if name not in data:
+            data.append(name)
+
+    def base(src: ir.SrcReg, comp: int) -> str:
+        c = src.swizzle[comp]
+        if src.file == "temp":
+            return f"{px}t{src.index}_{_XYZW[c]}"
+        if src.file == "param":
+            params_read.add((src.index, c))
+            return f"{px}p{src.index}_{_XYZW[c]}"
+        attribs_read.add((src.index, c))
+        return f"{px}a{src.index}_{_XYZW[c]}"
+
     wants = liveness(program)
     units = sorted({ins.unit for ins, w in zip(program.instructions, wants)
                     if ins.unit is not None and w})
+    keep = names.keep
     for n_ins, (ins, want) in enumerate(zip(program.instructions, wants)):
         op = ins.opcode
+        kind = semantics.TABLE[op].kind
         d = ins.dst
         if not want:
             continue        # its result reaches neither result.color, result.depth nor a KIL
         body.append(f"# {n_ins}: {op}{'_SAT' if ins.saturate else ''}")
         s = []
         for k, src in enumerate(ins.srcs):
-            names = {}
+            srcnames = {}
             for comp in sorted(source_components(ins, k, want)):
-                nm = f"s{k}{_XYZW[comp]}"
-                b = _base(src, comp, used)
+                nm = f"{px}s{k}{_XYZW[comp]}"
+                b = base(src, comp)
                 body.append(f"{nm} = -{b}" if src.negate else f"{nm} = {b}")
-                names[comp] = nm
-            s.append(names)
-        if op == "KIL":
+                srcnames[comp] = nm
+            s.append(srcnames)
+        if kind == "kill":
             a = s[0]
             body.append(f"if {a[0]} < ZERO or {a[1]} < ZERO or {a[2]} < ZERO or {a[3]} < ZERO:")
-            body.append("    kp = False")
+            body.append(f"    {keep} = False")
             continue
-        res = {}
-        if op == "MOV":
-            res = {c: s[0][c] for c in want}
-        elif op in ("ADD", "SUB", "MUL"):
-            sym = {"ADD": "+", "SUB": "-", "MUL": "*"}[op]
-            res = {c: f"{s[0][c]} {sym} {s[1][c]}" for c in want}
-        elif op in ("MAX", "MIN", "SGE", "SLT"):
-            res = {c: f"{op.lower()}_s({s[0][c]}, {s[1][c]})" for c in want}
-        elif op in ("ABS", "FLR", "FRC"):
-            res = {c: f"{op.lower()}_s({s[0][c]})" for c in want}
-        elif op == "MAD":
-            res = {c: f"({s[0][c]} * {s[1][c]}) + {s[2][c]}" for c in want}
-        elif op in ("LRP", "CMP"):
-            res = {c: f"{op.lower()}_s({s[0][c]}, {s[1][c]}, {s[2][c]})" for c in want}
-        elif op in ("DP3", "DP4", "DPH"):
-            t, u = s[0], s[1]
-            e = f"(({t[0]} * {u[0]} + {t[1]} * {u[1]}) + {t[2]} * {u[2]})"
-            if op == "DP4":
-                e = f"({e} + {t[3]} * {u[3]})"
-            elif op == "DPH":
-                e = f"({e} + {u[3]})"
-            body.append(f"dd = {e}")
-            res = {c: "dd" for c in want}
-        elif op in ("RCP", "RSQ", "EX2", "LG2", "SIN", "COS"):
-            body.append(f"dd = {op.lower()}_s({s[0][0]})")
-            res = {c: "dd" for c in want}
-        elif op == "POW":
-            body.append(f"dd = pow_s({s[0][0]}, {s[1][0]})")
-            res = {c: "dd" for c in want}
-        elif op == "SCS":
-            res = {c: (f"cos_s({s[0][0]})" if c == 0 else
-                       f"sin_s({s[0][0]})" if c == 1 else "ZERO") for c in want}
-        elif op == "XPD":
-            t, u = s[0], s[1]
-            xp = {0: f"{t.get(1)} * {u.get(2)} - {t.get(2)} * {u.get(1)}",
-                  1: f"{t.get(2)} * {u.get(0)} - {t.get(0)} * {u.get(2)}",
-                  2: f"{t.get(0)} * {u.get(1)} - {t.get(1)} * {u.get(0)}"}
-            res = {c: (xp[c] if c < 3 else "ZERO") for c in want}
-        elif op == "DST":
-            res = {c: {0: "ONE", 1: f"{s[0].get(1)} * {s[1].get(1)}", 2: s[0].get(2),
-                       3: s[1].get(3)}[c] for c in want}
-        elif op == "LIT":
-            for c in want:
-                if c in (0, 3):
-                    res[c] = "ONE"
-                elif c == 1:
-                    res[c] = f"(ZERO if {s[0][0]} < ZERO else {s[0][0]})"
-                else:
-                    res[c] = f"lit_z_s({s[0][0]}, {s[0][1]}, {s[0][3]})"
-        elif op == "SWZ":
-            for c in want:
-                sel, neg = ins.ext_swizzle[c]
-                v = "ZERO" if sel == ir.SWZ_ZERO else ("ONE" if sel == ir.SWZ_ONE else s[0][sel])
-                res[c] = f"-{v}" if neg else v
-        elif op in ir.SAMPLE_OPCODES:
+        if kind == "sample":
             u = ins.unit
             a = s[0]
+            cs, ct, cr, lam = f"{px}cs", f"{px}ct", f"{px}cr", f"{px}lam"
             if op == "TXP":
-                body.append(f"cs = {a[0]} / {a[3]}")
-                body.append(f"ct = {a[1]} / {a[3]}")
-                body.append(f"cr = {a[2]} / {a[3]}")
+                body.append(f"{cs} = {a[0]} / {a[3]}")
+                body.append(f"{ct} = {a[1]} / {a[3]}")
+                body.append(f"{cr} = {a[2]} / {a[3]}")
             else:
-                body.append(f"cs = {a[0]}")
-                body.append(f"ct = {a[1]}")
-                body.append(f"cr = {a[2]}")
-            body.append(f"lam = lam{u}[i]")
+                body.append(f"{cs} = {a[0]}")
+                body.append(f"{ct} = {a[1]}")
+                body.append(f"{cr} = {a[2]}")
+            lod = names.lod.format(unit=u)
+            for nm in sorted(_names_in(names.lod, unit=u)):
+                need(nm)
+            body.append(f"{lam} = {lod}")
             if op == "TXB":
-                body.append(f"bias = {a[3]}")
-                body.append("if bias < -maxb:")
-                body.append("    bias = -maxb")
-                body.append("elif bias > maxb:")
-                body.append("    bias = maxb")
-                body.append("lam = lam + bias")
-            body.append(f"if fm{u} != 0:")
+                mb = names.max_bias
+                need(mb)
+                body.append(f"{px}bias = {a[3]}")
+                body.append(f"if {px}bias < -{mb}:")
+                body.append(f"    {px}bias = -{mb}")
+                body.append(f"elif {px}bias > {mb}:")
+                body.append(f"    {px}bias = {mb}")
+                body.append(f"{lam} = {lam} + {px}bias")
+            tx, lv, ip, fq, fm = (t.format(unit=u) for t in names.texture)
+            for nm in (tx, lv, ip, fq, fm):
+                need(nm)
+            buf = f"{px}buf{u}"
             fn = "sample_inline" if inline_textures else "sample"
-            body.append(f"    {fn}(tx{u}, lv{u}, ip{u}, fq{u}, cs, ct, cr, lam, buf{u})")
-            body.append(f"    q0, q1, q2, q3 = expand(fm{u}, buf{u}[0], buf{u}[1], buf{u}[2], "
-                        f"buf{u}[3])")
+            body.append(f"if {fm} != 0:")
+            body.append(f"    {fn}({tx}, {lv}, {ip}, {fq}, {cs}, {ct}, {cr}, {lam}, {buf})")
+            body.append(f"    {px}q0, {px}q1, {px}q2, {px}q3 = expand({fm}, {buf}[0], {buf}[1], "
+                        f"{buf}[2], {buf}[3])")
             body.append("else:")
-            body.append("    q0, q1, q2, q3 = ZERO, ZERO, ZERO, ONE")
-            res = {c: f"q{c}" for c in want}
-        else:  # pragma: no cover
-            raise ValueError(f"unknown opcode {op}")
+            body.append(f"    {px}q0, {px}q1, {px}q2, {px}q3 = ZERO, ZERO, ZERO, ONE")
+            res = {c: f"{px}q{c}" for c in want}
+        else:
+            terms = semantics.terms_for(ins, want)
+            shared = [t for t in terms.values() if isinstance(t, semantics.Call)]
+            res = {}
+            if len(shared) > 1 and all(t == shared[0] for t in shared):
+                # one value for every component (DP3, RCP, POW, ...): computed once
+                body.append(f"{px}dd = {_expr(shared[0], s)}")
+                res = {c: (f"{px}dd" if isinstance(t, semantics.Call) else _expr(t, s))
+                       for c, t in terms.items()}
+            else:
+                res = {c: _expr(t, s) for c, t in terms.items()}
         for c in sorted(res):
             expr = res[c]
-            body.append(f"r{_XYZW[c]} = sat_s({expr})" if ins.saturate else f"r{_XYZW[c]} = {expr}")
-        prefix = "t" if d.file == "temp" else "o"
+            body.append(f"{px}r{_XYZW[c]} = saturate({expr})" if ins.saturate else
+                        f"{px}r{_XYZW[c]} = {expr}")
         for c in sorted(res):
-            body.append(f"{prefix}{d.index}_{_XYZW[c]} = r{_XYZW[c]}")
+            if d.file == "temp":
+                body.append(f"{px}t{d.index}_{_XYZW[c]} = {px}r{_XYZW[c]}")
+            else:
+                target = (names.color if d.index == 0 else names.depth).format(comp=_XYZW[c])
+                body.append(f"{target} = {px}r{_XYZW[c]}")
 
+    lines = [f"{keep} = True"]
+    for t in range(program.num_temps):
+        for c in range(4):
+            lines.append(f"{px}t{t}_{_XYZW[c]} = ZERO")
+    results = (names.color, names.depth) if program.writes_depth else (names.color,)
+    for tmpl in results:
+        for c in range(4):
+            lines.append(f"{tmpl.format(comp=_XYZW[c])} = ZERO")
+    for idx, c in sorted(attribs_read):
+        for nm in sorted(_names_in(names.attrib, index=idx, comp=c)):
+            need(nm)
+        lines.append(f"{px}a{idx}_{_XYZW[c]} = {names.attrib.format(index=idx, comp=c)}")
+    lines += body
+    setup = []
+    for idx, c in sorted(params_read):
+        for nm in sorted(_names_in(names.param, index=idx, comp=c)):
+            need(nm)
+        setup.append(f"{px}p{idx}_{_XYZW[c]} = {names.param.format(index=idx, comp=c)}")
+    for u in units:
+        setup.append(f"{px}buf{u} = np.zeros(4, dtype=np.float32)")
+    return LaneSource(lines, _NAMESPACE, data, setup, units, program.writes_depth)
+
+
+def generate_source(program: ir.Program, inline_textures: bool = False) -> tuple:
+    """Straight-line kernel source for ``program``: a loop over fragments around
+    :func:`lane_source`'s lines, storing the results.
+
+    The kernel is ``fp_kernel(n, P, A, maxb, [tx lv ip fq fm lam] per unit, OC, OD, K)``.
+
+    Returns
+    -------
+    (source, units) : (str, tuple of int)
+    """
+    lane = lane_source(program, LaneNames(), inline_textures)
+    units = lane.units
     args = ["n", "P", "A", "maxb"]
     for u in units:
         args += [f"tx{u}", f"lv{u}", f"ip{u}", f"fq{u}", f"fm{u}", f"lam{u}"]
     args += ["OC", "OD", "K"]
+    unbound = set(lane.data_args) - set(args)
+    if unbound:     # pragma: no cover - the default names are the kernel's arguments
+        raise AssertionError(f"lane code reads {sorted(unbound)}")
     lines = [f"def fp_kernel({', '.join(args)}):"]
-    for idx, c in sorted(used.get("param", ())):
-        lines.append(f"    p{idx}_{_XYZW[c]} = P[{idx}, {c}]")
-    for u in units:
-        lines.append(f"    buf{u} = np.zeros(4, dtype=np.float32)")
+    lines += ["    " + ln for ln in lane.setup]
     lines.append("    for i in range(n):")
     ind = "        "
-    lines.append(ind + "kp = True")
-    for t in range(program.num_temps):
-        for c in range(4):
-            lines.append(ind + f"t{t}_{_XYZW[c]} = ZERO")
-    for o in range(2):
-        for c in range(4):
-            lines.append(ind + f"o{o}_{_XYZW[c]} = ZERO")
-    for idx, c in sorted(used.get("attrib", ())):
-        lines.append(ind + f"a{idx}_{_XYZW[c]} = A[{idx}, i, {c}]")
-    lines += [ind + ln for ln in body]
+    lines += [ind + ln for ln in lane.lines]
     for c in range(4):
         lines.append(ind + f"OC[i, {c}] = o0_{_XYZW[c]}")
     if program.writes_depth:        # else OD has no rows: nobody reads a depth not written

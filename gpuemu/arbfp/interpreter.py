@@ -4,7 +4,8 @@ Registers are channel-major float32 arrays of shape (4, N): temporaries (initial
 the spec leaves them undefined), the two result registers (initialised to 0), the attribute
 registers (read-only, from the caller) and the program parameters (float32 (P, 4), the same
 for every fragment). Each instruction computes only the components its write mask enables
-(and what they need), into fresh arrays, and stores afterwards, so ``MUL t0, t0, t0.yzxw``
+(and what they need: its entry of :data:`gpuemu.arbfp.semantics.TABLE`, evaluated on
+arrays), and stores afterwards, so ``MUL t0, t0, t0.yzxw``
 reads the old ``t0``. KIL clears lanes of the keep mask; instructions still run on killed
 lanes (their results are discarded), as on SIMD hardware.
 """
@@ -16,7 +17,7 @@ import numpy as np
 
 from .. import gl
 from ..texture import to_rgba
-from . import ir, ops
+from . import ir, ops, semantics
 
 __all__ = ["State", "new_state", "step", "run", "source_components", "sample_rgba",
            "texture_for", "TARGET_ENUMS"]
@@ -119,40 +120,9 @@ def new_state(program: ir.Program, attribs: dict, params: np.ndarray, n: int,
 
 
 def source_components(ins: ir.Instruction, k: int, want: frozenset) -> frozenset:
-    """Components (after swizzle) of source k that the written components ``want`` need."""
-    op = ins.opcode
-    if op in ir.SCALAR_OPCODES or op == "POW":
-        return frozenset({0})
-    if op in ("DP3",):
-        return frozenset({0, 1, 2})
-    if op in ("DP4", "KIL") or op in ir.SAMPLE_OPCODES:
-        return frozenset({0, 1, 2, 3})
-    if op == "DPH":
-        return frozenset({0, 1, 2}) if k == 0 else frozenset({0, 1, 2, 3})
-    if op == "XPD":
-        need = set()
-        for c in want & {0, 1, 2}:
-            need |= {0: {1, 2}, 1: {0, 2}, 2: {0, 1}}[c]
-        return frozenset(need)
-    if op == "DST":
-        need = set()
-        if 1 in want:
-            need.add(1)
-        if k == 0 and 2 in want:
-            need.add(2)
-        if k == 1 and 3 in want:
-            need.add(3)
-        return frozenset(need)
-    if op == "LIT":
-        need = set()
-        if want & {1, 2}:
-            need.add(0)
-        if 2 in want:
-            need |= {1, 3}
-        return frozenset(need)
-    if op == "SWZ":
-        return frozenset(sel for sel, _ in ins.ext_swizzle if sel < 4)
-    return frozenset(want)
+    """Components (after swizzle) of source k that the written components ``want`` need (from
+    :data:`gpuemu.arbfp.semantics.TABLE`)."""
+    return semantics.source_components(ins, k, want)
 
 
 def _register(state: State, src: ir.SrcReg):
@@ -174,72 +144,17 @@ def _fetch(state: State, src: ir.SrcReg, comps: frozenset) -> dict:
 
 
 def _compute(state: State, ins: ir.Instruction, want: frozenset, s: list) -> dict:
-    op = ins.opcode
-    res = {}
-    if op == "MOV":
-        return {c: s[0][c] for c in want}
-    if op in ("ADD", "SUB", "MUL", "MAX", "MIN", "SGE", "SLT"):
-        f = {"ADD": ops.add, "SUB": ops.sub, "MUL": ops.mul, "MAX": ops.vmax, "MIN": ops.vmin,
-             "SGE": ops.sge, "SLT": ops.slt}[op]
-        return {c: f(s[0][c], s[1][c]) for c in want}
-    if op in ("ABS", "FLR", "FRC"):
-        f = {"ABS": ops.absolute, "FLR": ops.flr, "FRC": ops.frc}[op]
-        return {c: f(s[0][c]) for c in want}
-    if op in ("MAD", "LRP", "CMP"):
-        f = {"MAD": ops.mad, "LRP": ops.lrp, "CMP": ops.cmp}[op]
-        return {c: f(s[0][c], s[1][c], s[2][c]) for c in want}
-    if op in ("DP3", "DP4", "DPH"):
-        f = {"DP3": ops.dp3, "DP4": ops.dp4, "DPH": ops.dph}[op]
-        d = f(s[0], s[1])
-        return {c: d for c in want}
-    if op in ("RCP", "RSQ", "EX2", "LG2", "SIN", "COS"):
-        f = {"RCP": ops.rcp, "RSQ": ops.rsq, "EX2": ops.ex2, "LG2": ops.lg2, "SIN": ops.sin,
-             "COS": ops.cos}[op]
-        d = f(s[0][0])
-        return {c: d for c in want}
-    if op == "POW":
-        d = ops.power(s[0][0], s[1][0])
-        return {c: d for c in want}
-    if op == "SCS":
-        for c in want:
-            res[c] = ops.cos(s[0][0]) if c == 0 else (ops.sin(s[0][0]) if c == 1 else ops.ZERO)
-        return res
-    if op == "XPD":
-        if want & {0, 1, 2}:
-            t, u = s[0], s[1]
-            full = [t.get(k, ops.ZERO) for k in range(3)], [u.get(k, ops.ZERO) for k in range(3)]
-            x, y, z = ops.xpd(*full)
-            got = {0: x, 1: y, 2: z}
-        for c in want:
-            res[c] = got[c] if c < 3 else ops.ZERO
-        return res
-    if op == "DST":
-        for c in want:
-            res[c] = {0: ops.ONE, 1: None, 2: s[0].get(2), 3: s[1].get(3)}[c] if c != 1 else \
-                ops.mul(s[0][1], s[1][1])
-        return res
-    if op == "LIT":
-        for c in want:
-            if c in (0, 3):
-                res[c] = ops.ONE
-            elif c == 1:
-                x = s[0][0]
-                res[c] = np.where(x < ops.ZERO, ops.ZERO, x).astype(np.float32)
-            else:
-                res[c] = ops.lit_z(s[0][0], s[0][1], s[0][3])
-        return res
-    if op == "SWZ":
-        for c in want:
-            sel, neg = ins.ext_swizzle[c]
-            v = ops.ZERO if sel == ir.SWZ_ZERO else (ops.ONE if sel == ir.SWZ_ONE else s[0][sel])
-            res[c] = np.negative(v) if neg else v
-        return res
-    if op in ir.SAMPLE_OPCODES:
+    """Result components ``{c: value}``: the instruction's table terms evaluated on arrays,
+    or, for TEX/TXP/TXB, the texture lookup."""
+    if semantics.TABLE[ins.opcode].kind == "sample":
         tex = texture_for(state.textures, ins.unit, ins.target)
-        rgba = sample_rgba(tex, op, [s[0][k] for k in range(4)], state.lods.get(ins.unit),
-                           state.max_bias, state.n)
+        rgba = sample_rgba(tex, ins.opcode, [s[0][k] for k in range(4)],
+                           state.lods.get(ins.unit), state.max_bias, state.n)
         return {c: rgba[c] for c in want}
-    raise ValueError(f"unknown opcode {op}")   # pragma: no cover
+    memo: dict = {}
+    with np.errstate(all="ignore"):     # special values are the semantics, not errors
+        return {c: semantics.evaluate(t, s, memo)
+                for c, t in semantics.terms_for(ins, want).items()}
 
 
 def step(state: State, ins: ir.Instruction, record: dict | None = None) -> None:

@@ -184,8 +184,9 @@ def _compute(opcode: str, s: list, want, rounding: str) -> dict:
     """Result components ``{c: value}`` of one operation (its :data:`~.semantics.TABLE`
     entry evaluated on arrays); ``s`` are the fetched source lists."""
     memo: dict = {}
-    return {c: semantics.evaluate(term, s, rounding, memo)
-            for c, term in semantics.terms_for(opcode, want).items()}
+    with np.errstate(all="ignore"):     # special values are the semantics, not errors
+        return {c: semantics.evaluate(term, s, rounding, memo)
+                for c, term in semantics.terms_for(opcode, want).items()}
 
 
 def step(state: State, ins: ir.Instruction, want, record: dict | None = None) -> None:
