@@ -37,7 +37,8 @@ main parts.
   component ``{comp}`` after the lines: ``"o0_{comp}"``, ``"o1_{comp}"``) and ``keep`` (a
   local bool, False when KIL discarded the fragment: ``"kp"``); ``prefix`` is put before every
   other local the lines use (temporaries ``t<k>_<c>``, sources, results), so that they do not
-  clash with the enclosing kernel's names.
+  clash with the enclosing kernel's names; ``lane`` names the lane index the templates use
+  (``"i"``).
 * ``lines`` (tuple of str, without indentation) compute the lane: they set ``keep`` first,
   then every result component (result.color always; result.depth components only when the
   program writes result.depth).
@@ -220,6 +221,7 @@ class LaneNames:
     depth: str = "o1_{comp}"
     keep: str = "kp"
     prefix: str = ""
+    lane: str = "i"
 
 
 class LaneSource:
@@ -249,10 +251,11 @@ class LaneSource:
         return iter((self.lines, self.namespace, self.data_args))
 
 
-def _names_in(template: str, **fields) -> set:
-    """The identifiers an expression template refers to (array names to bind)."""
+def _names_in(template: str, lane: str, **fields) -> set:
+    """The identifiers an expression template refers to (what the caller binds), less the
+    lane index."""
     text = template.format(**fields)
-    return set(re.findall(r"[A-Za-z_]\w*", text)) - {"i"}
+    return set(re.findall(r"[A-Za-z_]\w*", text)) - {lane}
 
 
 def _expr(term, names: dict) -> str:
@@ -338,7 +341,7 @@ def lane_source(program: ir.Program, names: LaneNames = LaneNames(),
                 body.append(f"{ct} = {a[1]}")
                 body.append(f"{cr} = {a[2]}")
             lod = names.lod.format(unit=u)
-            for nm in sorted(_names_in(names.lod, unit=u)):
+            for nm in sorted(_names_in(names.lod, names.lane, unit=u)):
                 need(nm)
             body.append(f"{lam} = {lod}")
             if op == "TXB":
@@ -393,13 +396,13 @@ def lane_source(program: ir.Program, names: LaneNames = LaneNames(),
         for c in range(4):
             lines.append(f"{tmpl.format(comp=_XYZW[c])} = ZERO")
     for idx, c in sorted(attribs_read):
-        for nm in sorted(_names_in(names.attrib, index=idx, comp=c)):
+        for nm in sorted(_names_in(names.attrib, names.lane, index=idx, comp=c)):
             need(nm)
         lines.append(f"{px}a{idx}_{_XYZW[c]} = {names.attrib.format(index=idx, comp=c)}")
     lines += body
     setup = []
     for idx, c in sorted(params_read):
-        for nm in sorted(_names_in(names.param, index=idx, comp=c)):
+        for nm in sorted(_names_in(names.param, names.lane, index=idx, comp=c)):
             need(nm)
         setup.append(f"{px}p{idx}_{_XYZW[c]} = {names.param.format(index=idx, comp=c)}")
     for u in units:

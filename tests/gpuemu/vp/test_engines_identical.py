@@ -11,6 +11,7 @@ import pathlib
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from gpuemu import vp
 from gpuemu.vp import ir
@@ -195,3 +196,80 @@ def test_every_pair_of_special_values(rounding):
     i = np.flatnonzero((a == 0) & np.signbit(a) & (b == 0) & ~np.signbit(b))[0]   # (-0, +0)
     assert x["BFC1"][i, 0] == 1.0 and x["FOGC"][i, 0] == 0.0      # SLT(-0,+0)=1, SGE=0
     assert not np.signbit(x["COL1"][i, 0]) and np.signbit(x["BFC0"][i, 0])      # MIN -> u, MAX -> t
+
+
+# -- the vectorised kernel's own paths: unflushed float32 inputs, records, chunks -----------------
+
+# float32 bit patterns the kernel must treat exactly as the interpreter does: denormals (the
+# kernel flushes them as it loads them), NaNs of both signs with payloads (kept until
+# arithmetic touches them), signed zeros, the ends of the normal range, Inf, small integers
+# (ARL, relative reads in and out of c[0..95]).
+_BITS = [0x00000000, 0x80000000, 0x00000001, 0x807FFFFF, 0x00400000, 0x00800000, 0x80800000,
+         0x3F800000, 0xBF800000, 0x7F7FFFFF, 0xFF7FFFFF, 0x7F800000, 0xFF800000, 0x7FC00000,
+         0xFFC00000, 0x7FC12345, 0xFF812345, 0x7F800001]
+BIT_SPECIALS = np.array(_BITS, np.uint32).view(np.float32)
+_f32 = st.one_of(st.sampled_from(list(BIT_SPECIALS)),
+                 st.integers(-70, 170).map(np.float32),
+                 st.floats(width=32, allow_subnormal=True).map(np.float32))
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.lists(_f32, min_size=8, max_size=8), min_size=1, max_size=40))
+def test_float32_inputs_with_special_bits_unflushed(rows):
+    """float32 (N, 4) inputs go to the kernel as they are (no flushed copy); the kernel
+    flushes what it loads and must give the interpreter's bits, and leave the inputs alone."""
+    a = np.array(rows, np.float32)
+    opos, nrml = np.ascontiguousarray(a[:, :4]), np.ascontiguousarray(a[:, 4:])
+    keep = (opos.copy(), nrml.copy())
+    prog = vp.assemble(PAIRWISE, "pairwise.vp")
+    for rounding in ("nearest", "zero"):
+        x = prog.run({"OPOS": opos, "NRML": nrml}, engine="numpy", rounding=rounding)
+        y = prog.run({"OPOS": opos, "NRML": nrml}, engine="numba", rounding=rounding)
+        assert_same_bits(x, y)
+    assert np.array_equal(opos.view(np.uint32), keep[0].view(np.uint32))
+    assert np.array_equal(nrml.view(np.uint32), keep[1].view(np.uint32))
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.lists(st.tuples(_f32, _f32, _f32, _f32), min_size=1, max_size=60),
+       st.lists(_f32, min_size=384, max_size=384))
+def test_every_opcode_and_relative_reads_on_special_bits(rows, cvals):
+    """ALL_OPCODES (relative reads c[A0.x+3], c[A0.x-2] in and out of range) on hypothesis-
+    drawn special float32 attributes and parameters."""
+    v = np.array(rows, np.float32)
+    c = np.array(cvals, np.float32).reshape(96, 4)
+    prog = vp.assemble(ALL_OPCODES, "all_opcodes.vp")
+    inp = {"OPOS": v, "TEX0": np.ascontiguousarray(v[:, ::-1])}
+    assert_same_bits(prog.run(inp, c, engine="numpy"), prog.run(inp, c, engine="numba"))
+
+
+def test_inputs_of_any_layout_and_dtype():
+    """Fortran order, strided views, float64 with values that become denormal or overflow in
+    float32, integers, (N, 1..3) arrays: converted the same way for both engines."""
+    rng = np.random.default_rng(8)
+    n = 301
+    base = rng.standard_normal((n, 8)) * 10.0 ** rng.integers(-40, 40, (n, 8))
+    with np.errstate(over="ignore"):
+        base32 = base.astype(np.float32)
+    inputs = {
+        "OPOS": np.asfortranarray(base[:, :4]),
+        "NRML": base32[:, ::2],                              # strided float32 view
+        "COL0": base[:, 4:6],                                # (N, 2): (x, y, 0, 1)
+        "TEX0": rng.integers(-3, 99, (n, 3)),                # integers, (N, 3)
+    }
+    prog = vp.assemble(ALL_OPCODES, "all_opcodes.vp")
+    c = params(17)
+    assert_same_bits(prog.run(inputs, c, engine="numpy"), prog.run(inputs, c, engine="numba"))
+
+
+def test_lane_chunks_on_threads_give_one_call_bits(monkeypatch):
+    """run_lanes splits the record arrays into slices for threads: the same bits."""
+    from gpuemu import _kernel_cache
+    prog = vp.assemble(ALL_OPCODES, "all_opcodes.vp")
+    inp = lanes(997, 31)
+    c = params(32)
+    one = prog.run(inp, c, engine="numba")
+    monkeypatch.setattr(_kernel_cache, "MIN_LANES_PER_THREAD", 7)
+    monkeypatch.setenv("GPUEMU_THREADS", "3")
+    assert _kernel_cache.lane_chunks(997) != [(0, 997)]
+    assert_same_bits(one, prog.run(inp, c, engine="numba"))
