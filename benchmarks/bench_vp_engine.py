@@ -13,7 +13,9 @@ Measures, in one run and one thread, per 10^6 vertices:
   bit-identical: on these inputs it agrees to 1e-4 except on the rare lanes whose ray
   parameter is near 0).
 
-Both hand-written kernels allocate their six outputs in the timed call, as the engine does.
+Both hand-written kernels allocate their six outputs in the timed call, as the engine does;
+each case's previous results are kept alive during its next call (see ``keep`` in
+:func:`measure`); the kernel writing into outputs it wrote before is shown too.
 Each case is timed ``repeat`` times, interleaved, best of; wall time and the thread's CPU
 time are both reported (on a shared machine the CPU time is the steadier one) and the ratios
 are taken from the same run.
@@ -27,6 +29,7 @@ vertices.
 """
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import os
@@ -35,13 +38,11 @@ import subprocess
 import sys
 import time
 
-os.environ.setdefault("GPUEMU_THREADS", "1")      # one thread: the kernels' own speed
+import numba
+import numpy as np
+import pytest
 
-import numba  # noqa: E402
-import numpy as np  # noqa: E402
-import pytest  # noqa: E402
-
-from gpuemu import vp  # noqa: E402
+from gpuemu import vp
 
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CELLPROJ = ROOT / "programs" / "weiler2002" / "cellproj.vp"
@@ -233,6 +234,20 @@ def make_inputs(n: int, seed: int = 1):
     return {"OPOS": pos, "COL0": col, "TEX0": tex}, c
 
 
+@contextlib.contextmanager
+def _one_thread():
+    """GPUEMU_THREADS=1 while measuring (the kernels' own speed), restored afterwards."""
+    saved = os.environ.get("GPUEMU_THREADS")
+    os.environ["GPUEMU_THREADS"] = "1"
+    try:
+        yield
+    finally:
+        if saved is None:
+            os.environ.pop("GPUEMU_THREADS", None)
+        else:
+            os.environ["GPUEMU_THREADS"] = saved
+
+
 def _timed(fn, repeat: int, store: dict, key: str) -> None:
     w = time.perf_counter()
     t = time.thread_time()
@@ -252,24 +267,37 @@ def _hand_call(kernel, inputs, c, n):
 
 def engine_only(n: int, repeat: int) -> dict:
     """Best (wall, cpu) seconds of the engine alone (what ``--baseline`` runs)."""
+    with _one_thread():
+        return _engine_only(n, repeat)
+
+
+def _engine_only(n: int, repeat: int) -> dict:
     inputs, c = make_inputs(n)
     prog = vp.assemble(CELLPROJ.read_text(), str(CELLPROJ))
     prog.run(inputs, c, engine="numba", outputs=OUTPUTS)
     best: dict = {}
+    held: dict = {}
     for _ in range(repeat):
-        _timed(lambda: prog.run(inputs, c, engine="numba", outputs=OUTPUTS), repeat, best, "e")
+        _timed(lambda: held.__setitem__(
+            "e", prog.run(inputs, c, engine="numba", outputs=OUTPUTS)), repeat, best, "e")
     return {"engine": best["e"]}
 
 
 def measure(n: int = 10 ** 6, repeat: int = 7) -> dict:
-    """Best (wall, cpu) seconds of each case, and the ratios.
+    """Best (wall, cpu) seconds of each case, and the ratios (one thread).
 
     Returns
     -------
-    dict: ``engine``, ``hand``, ``bare``, ``kernel`` (the engine's compiled kernel alone) ->
-    [wall, cpu] seconds; ``n``; ``ratios`` (cpu-time ratios engine/hand, engine/bare,
+    dict: ``engine``, ``hand``, ``bare``, ``kernel`` (the engine's compiled kernel with its
+    output allocation), ``warm`` (the kernel function writing into arrays written before: no
+    page faults) -> [wall, cpu] seconds; ``n``; ``ratios`` (cpu-time ratios engine/hand, engine/bare,
     hand/bare).
     """
+    with _one_thread():
+        return _measure(n, repeat)
+
+
+def _measure(n: int, repeat: int) -> dict:
     inputs, c = make_inputs(n)
     prog = vp.assemble(CELLPROJ.read_text(), str(CELLPROJ))
     got = prog.run(inputs, c, engine="numba", outputs=OUTPUTS)
@@ -285,12 +313,26 @@ def measure(n: int = 10 ** 6, repeat: int = 7) -> dict:
         assert far.mean() < 1e-3, (k, far.mean())
     kernel = vp.compiler.compile_program(prog.program, [vp.ir.OUTPUT_INDEX[k] for k in OUTPUTS])
     attribs = {0: inputs["OPOS"], 3: inputs["COL0"], 8: inputs["TEX0"]}
+    # the kernel alone into outputs written before (no page faults of fresh memory)
+    rec_in = [vp.compiler.records(attribs[i]) for i in kernel.attribs]
+    rec_out = [np.zeros(n, vp.compiler.RECORD) for _ in kernel.outputs]
     best: dict = {}
+    held: dict = {}
+
+    def keep(key, fn):
+        # a case's previous results stay alive while it computes the next ones (as a batch's
+        # vertices live until its primitives are drawn): freed right before the next call,
+        # glibc may give the memory back to the system and the next call's first writes
+        # fault it in again, a cost of the allocator's state, not of the code
+        return lambda: held.__setitem__(key, fn())
+
     for _ in range(repeat):
-        _timed(lambda: prog.run(inputs, c, engine="numba", outputs=OUTPUTS), repeat, best, "engine")
-        _timed(lambda: _hand_call(hand_rules, inputs, c, n), repeat, best, "hand")
-        _timed(lambda: _hand_call(hand_bare, inputs, c, n), repeat, best, "bare")
-        _timed(lambda: kernel(attribs, c, n), repeat, best, "kernel")
+        _timed(keep("engine", lambda: prog.run(inputs, c, engine="numba", outputs=OUTPUTS)),
+               repeat, best, "engine")
+        _timed(keep("hand", lambda: _hand_call(hand_rules, inputs, c, n)), repeat, best, "hand")
+        _timed(keep("bare", lambda: _hand_call(hand_bare, inputs, c, n)), repeat, best, "bare")
+        _timed(keep("kernel", lambda: kernel(attribs, c, n)), repeat, best, "kernel")
+        _timed(lambda: kernel.func(np.uint64(n), c, *rec_in, *rec_out), repeat, best, "warm")
     best["n"] = n
     best["ratios"] = {
         "engine/hand": best["engine"][1] / best["hand"][1],
@@ -317,6 +359,7 @@ def report(res: dict, base=None) -> str:
              f"ms per 10^6 vertices (wall / CPU)"]
     for key, label in (("engine", "engine: run(engine='numba')"),
                        ("kernel", "  of which the compiled kernel"),
+                       ("warm", "  the kernel, outputs not fresh"),
                        ("hand", "hand-written, rules (branches)"),
                        ("bare", "bare arithmetic, no rules")):
         w, cpu = res[key]

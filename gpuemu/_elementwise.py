@@ -65,7 +65,7 @@ def select(cond, a, b):
     return np.where(cond, a, b)
 
 
-@overload(select, inline="never")
+@overload(select)
 def _select_scalar(cond, a, b):
     if _scalar(cond, a, b):
         def impl(cond, a, b):

@@ -4,9 +4,8 @@ Registers are channel-major float32 arrays of shape (4, N): temporaries (initial
 the spec leaves them undefined), the two result registers (initialised to 0), the attribute
 registers (read-only, from the caller) and the program parameters (float32 (P, 4), the same
 for every fragment). Each instruction computes only the components its write mask enables
-(and what they need: its entry of :data:`gpuemu.arbfp.semantics.TABLE`, evaluated on
-arrays), and stores afterwards, so ``MUL t0, t0, t0.yzxw``
-reads the old ``t0``. KIL clears lanes of the keep mask; instructions still run on killed
+(and what they need), evaluating its entry of :data:`gpuemu.arbfp.semantics.TABLE` on
+arrays, and stores afterwards, so ``MUL t0, t0, t0.yzxw`` reads the old ``t0``. KIL clears lanes of the keep mask; instructions still run on killed
 lanes (their results are discarded), as on SIMD hardware.
 """
 from __future__ import annotations

@@ -2,9 +2,9 @@
 
 Mesa style: every register is channel-major, shape ``(4, n)`` float32 (one row per component,
 one column per lane, i.e. per vertex). :func:`fetch` applies swizzle and negation, the
-operation (its entry of :data:`gpuemu.vp.semantics.TABLE`, evaluated on arrays) computes a
-temporary, and :func:`store` applies the
-write mask, so ``MUL R0, R0, R0.yzxw`` reads the old R0 (FAITHFULNESS 9-10).
+operation (its entry of :data:`gpuemu.vp.semantics.TABLE`, evaluated on arrays) computes
+temporaries, and :func:`step` stores the masked components, so ``MUL R0, R0, R0.yzxw`` reads
+the old R0 (FAITHFULNESS 9-10).
 
 The same :func:`step` runs one instruction for :func:`run` (all lanes, in chunks that stay in
 cache) and for the tracer of :meth:`gpuemu.vp.VertexProgram.trace`.
