@@ -3,8 +3,10 @@
 Runs ``programs/weiler2002/cellproj.vp`` when it exists and always the slides' stand-in
 ``benchmarks/cellproj_slides.vp`` (normal reconstruction, ray parameter, overwrite negatives,
 routing, DP4 transform of (v.xyz, 1)), at N = 10^6 vertices, and compares the generated kernel
-with a hand-written Numba kernel of the stand-in's math (same scalar ops, so the results are
-bit-identical and the ratio measures only the code generator).
+with a hand-written Numba kernel of the stand-in's math (the same element functions, so the
+results are bit-identical; the hand-written loop indexes (N, 4) arrays and stays scalar, the
+generated one vectorises, see docs/vp_semantics.md). ``bench_vp_engine.py`` compares the
+engine with kernels whose rules are written as branches, and with bare arithmetic.
 
 Run ``python benchmarks/bench_vp.py [N]`` or ``pytest -m benchmark benchmarks/bench_vp.py``.
 Targets: compiled kernel within 1.3x of hand-written, NumPy interpreter within 10x.
