@@ -731,6 +731,8 @@ class Renderer:
             "times": {k: round(v, 6) for k, v in times.items()},
             "cells_per_second": round(mesh.n_cells
                                       / max(times["total"] - times["arrays"], 1e-9), 1),
+            # which engine drew (fused, or staged with the reason), draws per engine
+            "engines": dict(ctx.engine_draws),
             "left_out": left_out,
             "forced": forced,
             "notes": notes,

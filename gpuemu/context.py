@@ -411,6 +411,8 @@ class Context(ArbFragmentProgramMixin):
 
         self.last_draw = DrawStats()
         self.totals = DrawStats()
+        #: Draws per engine that ran them, e.g. {"fused": 40, "numba (two-sided colors)": 2}.
+        self.engine_draws: dict[str, int] = {}
         #: Set True to keep the last draw's fragments for a debugger: ``last_fragments`` is
         #: then (Fragments, shaded rgba float32 (N, 4), keep bool (N,) or None).
         self.capture_fragments = False
@@ -2619,8 +2621,6 @@ class Context(ArbFragmentProgramMixin):
             return "early depth test"
         if shader is not None and not callable(getattr(shader, "fused_stage", None)):
             return f"the fragment configuration {type(shader).__name__} has no fused_stage"
-        if self._keeps_color_sum_and_fog(shader):
-            return "color sum and fog after a plugged configuration"
         return ""
 
     def _fused_stage(self, shader, bound, vp_mode):
@@ -2628,7 +2628,10 @@ class Context(ArbFragmentProgramMixin):
             stage = shader.fused_stage(bound)
             if stage is None:
                 raise _fused.Unsupported(f"{type(shader).__name__}.fused_stage declined "
-                                        "this state")
+                                         "this state")
+            if self._keeps_color_sum_and_fog(shader):
+                stage = _fused.with_color_sum_and_fog(stage, self._color_sum_applies(vp_mode)
+                                                      or vp_mode, self.fog)
             return stage
         from .pipeline.texenv import _base_name, _env_base, _usable
         used = []
@@ -2718,6 +2721,9 @@ class Context(ArbFragmentProgramMixin):
         sec["fused"] = time.perf_counter() - t3
         st.engine = "fused"
         st.fragments = cnt["fragments"]
+        if not st.fragments:
+            self._finish_draw(st)           # as the staged path: no fragment, no counters
+            return
         fc = fo.FragmentCounters(fragments_in=cnt["fragments"],
                                  killed_shader=cnt["killed_shader"],
                                  killed_scissor=cnt["killed_scissor"],
@@ -3219,6 +3225,8 @@ class Context(ArbFragmentProgramMixin):
             q.count = min(q.count + int(st.counters.get("passed", 0)), 0xFFFFFFFF)
         self.last_draw = st
         self.totals.add(st)
+        key = st.engine if not st.fallback else f"{st.engine} ({st.fallback})"
+        self.engine_draws[key] = self.engine_draws.get(key, 0) + 1
 
     #: Depth functions for which a test before shading (against the buffer as it was before
     #: the draw) rejects only fragments the test after shading would reject too: the depth

@@ -14,6 +14,7 @@ attribute interpolation, the edge artifacts of the invalid-parameter trick, floa
 """
 from __future__ import annotations
 
+import numba
 import numpy as np
 
 from gpuemu import programs
@@ -21,6 +22,14 @@ from gpuemu import programs
 from . import TableResources
 
 __all__ = ["PATH", "FloatCellShader", "exit_quantities"]
+
+
+@numba.njit(fastmath=False, nogil=True)
+def _np_min(a, b):
+    """np.minimum of two float32 scalars: NaN propagates, a tie (-0, +0) gives b."""
+    if a < b or a != a:
+        return a
+    return b
 
 
 def exit_quantities(tex0, tex1, tex2, tex3):
@@ -62,6 +71,68 @@ class FloatCellShader:
 
     def shade(self, frags, bound):
         return self.segment_values(frags).astype(np.float32), np.ones(len(frags), bool)
+
+    def fused_stage(self, bound):
+        """The fused engine's lane of :meth:`shade` (:mod:`gpuemu.pipeline.fused`): the exit
+        quantities in the same float32 operations and the same segment integral per fragment
+        (:func:`celproj.optical._ea_one`, the function the staged path loops over), for the
+        emission-absorption integral; None (staged) for the other models."""
+        from gpuemu.pipeline.fused import FusedStage
+        from gpuemu.pipeline.lanes import LaneCode
+
+        from ..optical import _GL_W, _GL_X, EmissionAbsorption, _ea_one
+
+        setup = self.setup
+        if setup.segment is not None or self.segment != setup.segment_rgba or \
+                not isinstance(setup.optical, EmissionAbsorption) or setup.tf is None:
+            return None
+        tf, model = setup.tf, setup.optical
+        lo, hi = self.res.s_range
+        lane = LaneCode(key=("celproj float ea", setup.table == "2d"))
+        for u, comps in ((0, 4), (1, 3), (2, 3), (3, 3)):
+            for k in range(comps):
+                lane.inputs[f"a_TEX{u}_{k}"] = f"TEX{u}"
+        B = lane.body
+        B += ["fl_q = a_TEX0_3",
+              "fl_r = a_TEX0_0 / fl_q", "fl_s = a_TEX0_1 / fl_q", "fl_t = a_TEX0_2 / fl_q",
+              # exit_quantities: np.minimum (NaN propagates, a tie gives the second operand),
+              # then NaN -> 1, else np.clip to [0, 1] (which keeps -0)
+              "fl_m = np_min(np_min(fl_r, fl_s), fl_t)",
+              "if fl_m != fl_m:", "    fl_m = FL1",
+              "elif fl_m < FL0:", "    fl_m = FL0",
+              "elif fl_m > FL1:", "    fl_m = FL1",
+              "fl_sb = (a_TEX1_0 * fl_m + a_TEX1_1 * fl_m) + a_TEX1_2",
+              "fl_sf = (a_TEX2_0 * fl_m + a_TEX2_1 * fl_m) + a_TEX2_2",
+              "fl_ld = (a_TEX3_0 * fl_m + a_TEX3_1 * fl_m) + a_TEX3_2"]
+        if setup.table == "2d":
+            B.append("fl_l = 1.0")
+        else:
+            # np.maximum(x, 0.0): NaN stays, a tie of -0 and +0 gives +0
+            B += ["fl_l = np.float64(fl_ld) * fl_p[2]",
+                  "if not fl_l > 0.0 and fl_l == fl_l:", "    fl_l = 0.0"]
+        B += ["fl_sft = fl_p[0] + np.float64(fl_sf) * fl_p[1]",
+              "fl_sbt = fl_p[0] + np.float64(fl_sb) * fl_p[1]",
+              # segment_integral refuses non-finite inputs; the draw reports it afterwards
+              "if not (np.isfinite(fl_l) and np.isfinite(fl_sft) and np.isfinite(fl_sbt)):",
+              "    fl_err[0] += 1",
+              "ea_one(fl_ts, fl_rgb, fl_tau, fl_sft, fl_sbt, fl_l, fl_sep, fl_esc, fl_glx, "
+              "fl_glw, fl_tmp)"]
+        B += [f"col_{k} = np.float32(fl_tmp[{k}])" for k in range(4)]
+        lane.outputs = {f"col_{k}": "color" for k in range(4)}
+        lane.setup = ["fl_tmp = np.empty(4)"]
+        lane.args = ["fl_p", "fl_ts", "fl_rgb", "fl_tau", "fl_sep", "fl_esc", "fl_glx",
+                     "fl_glw", "fl_err"]
+        lane.env = {"np": np, "np_min": _np_min, "FL0": np.float32(0.0),
+                    "FL1": np.float32(1.0), "ea_one": _ea_one}
+        values = {"fl_p": np.array([lo, hi - lo, self.res.thickness], np.float64),
+                  "fl_ts": np.ascontiguousarray(tf.s, np.float64),
+                  "fl_rgb": np.ascontiguousarray(tf.rgb, np.float64),
+                  "fl_tau": np.ascontiguousarray(tf.tau, np.float64),
+                  "fl_sep": model.emission == "separate",
+                  "fl_esc": float(model.emission_scale), "fl_glx": _GL_X, "fl_glw": _GL_W,
+                  "fl_err": np.zeros(1, np.int64)}
+        return FusedStage(lane, values, "exact float32 exit point + EA segment integral",
+                          errors={"fl_err": "segment lengths and scalars must be finite"})
 
 
 class FloatPath:

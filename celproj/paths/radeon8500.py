@@ -17,6 +17,7 @@ rewrites either.
 from __future__ import annotations
 
 from gpuemu import afs, gl, programs
+from gpuemu.pipeline.ati_stage import AtiFragmentStage
 
 from . import TableResources, table_texels
 from .common import upload_3d
@@ -42,19 +43,14 @@ def radeon_vertex_program(text: str) -> str:
     return text.replace(_ROUTING, _DIVIDE + _ROUTING)
 
 
-class AtiCellShader:
-    """ATI fragment shader as the context's fragment stage (interpolates t0, t1, t3)."""
-
-    texture_units = (0, 1, 3)
+class AtiCellShader(AtiFragmentStage):
+    """ATI fragment shader as the context's fragment stage (interpolates t0, t1, t3; the
+    table on unit 0's TEXTURE_3D): :class:`gpuemu.pipeline.ati_stage.AtiFragmentStage`, the
+    staged kernel in ``shade``, one lane of the whole program in ``fused_stage``."""
 
     def __init__(self, program, precision="hardware", engine="numba"):
-        self.program = program
-        self.precision = precision
-        self.engine = engine
-
-    def shade(self, frags, bound):
-        texs = {0: bound.get_target(0, gl.TEXTURE_3D)}
-        return self.program.shade(frags, texs, precision=self.precision, engine=self.engine)
+        super().__init__(program, precision, engine, targets={0: gl.TEXTURE_3D})
+        self.texture_units = (0, 1, 3)
 
 
 class Radeon8500Path:

@@ -12,9 +12,11 @@ from __future__ import annotations
 import numpy as np
 
 from .._kernel_cache import jit, jit_generated
+from ..pipeline.lanes import LaneCode, indent
 from . import ir, ops
 
-__all__ = ["generate_pass_source", "compile_pass", "run_pass_compiled", "cache_info"]
+__all__ = ["generate_pass_source", "generate_program_source", "lane_code", "compile_pass",
+           "compile_program", "run_pass_compiled", "cache_info"]
 
 _CACHE: dict = {}
 _NB: dict = {}
@@ -37,7 +39,8 @@ def _namespace() -> dict:
 class _Emitter:
     """Straight-line code for the live ALU pairs of a pass (shared by both kernel kinds)."""
 
-    def __init__(self, hardware: bool, cnd0: str, load_reg, load_color):
+    def __init__(self, hardware: bool, cnd0: str, load_reg, load_color, prefix: str = "",
+                 pad: str = "        ", consts: str = "consts"):
         self.lines = []
         self.cur = {}
         self.n = 0
@@ -45,11 +48,14 @@ class _Emitter:
         self.cnd0 = cnd0
         self.load_reg = load_reg          # (index, ch) -> source expression
         self.load_color = load_color      # (kind, ch) -> source expression
+        self.prefix = prefix              # of every temporary's name
+        self.pad = pad                    # indentation of the emitted statements
+        self.consts = consts              # name of the constants array
 
     def tmp(self, expr: str) -> str:
         self.n += 1
-        name = f"t{self.n}"
-        self.lines.append(f"        {name} = {expr}")
+        name = f"{self.prefix}t{self.n}"
+        self.lines.append(f"{self.pad}{name} = {expr}")
         return name
 
     def q(self, x: str) -> str:
@@ -64,7 +70,7 @@ class _Emitter:
         if a.kind == "c":
             key = ("c", a.index, ch)
             if key not in self.cur:
-                self.cur[key] = self.tmp(f"consts[{a.index}, {ch}]")
+                self.cur[key] = self.tmp(f"{self.consts}[{a.index}, {ch}]")
             return self.cur[key]
         if a.kind == "zero":
             return "F0"
@@ -122,7 +128,7 @@ class _Emitter:
             c, a = pair.color, pair.alpha
             writes = []
             dot_value = None
-            self.lines.append(f"        # pair {k}")
+            self.lines.append(f"{self.pad}# pair {k}")
             if c is not None and cc:
                 memo = {}
                 if c.op in ir.DOT_OPCODES:
@@ -164,23 +170,41 @@ TEXENV_RGBA = {
 }
 
 
-def generate_program_source(prog: ir.Program, plans, hardware: bool, cnd0: str,
-                            texcoord_sets: tuple, units: dict) -> str:
-    """Source of one kernel for the whole program, routing and sampling included.
+def lane_code(prog: ir.Program, plans, hardware: bool, cnd0: str, units: dict,
+              prefix: str = "", samplers: dict | None = None) -> LaneCode:
+    """One fragment's whole program, routing and sampling included, as a
+    :class:`~gpuemu.pipeline.lanes.LaneCode`.
 
-    ``kernel(tc0, .., primary, secondary, consts, <texels, levels, iparams, fparams per
-    sampled unit>, out)``: ``tc<k>`` (N, 4) for each set in ``texcoord_sets``; ``units`` maps
-    each sampled unit to its base format. Lookups call :func:`gpuemu.texture.kernels.sample`,
-    the per-lane twin of the interpreter's ``Texture.sample``.
+    Locals (names start with ``prefix``): inputs ``tc{k}_{c}`` (float32, texture coordinate
+    set k), ``primary_{c}``, ``secondary_{c}`` (the colors, unquantized); outputs ``out0`` ..
+    ``out3`` (r0). Data arguments: ``consts`` (float32 (8, 4), quantized in hardware precision)
+    and, per sampled unit u (``units``: unit -> base format), the four arrays of
+    ``tex.packed()`` (``texels{u}``, ``levels{u}``, ``iparams{u}``, ``fparams{u}``) or, for a
+    unit in ``samplers`` (unit -> :class:`gpuemu.texture.codegen.SamplerKey`), the printed
+    lookup's ``s{u}_tx``, ``s{u}_lv``, ``s{u}_fp`` (the same bits as
+    :func:`gpuemu.texture.kernels.sample`).
     """
-    e = _Emitter(hardware, cnd0, None,
-                 lambda kind, ch: (f"quantize12_scalar({'primary' if kind == 'color0' else 'secondary'}[i, {ch}])"
-                                   if hardware else
-                                   f"{'primary' if kind == 'color0' else 'secondary'}[i, {ch}]"))
+    from ..texture import codegen as tcg
+
+    P = prefix
+    samplers = samplers or {}
+    lane = LaneCode(key=("afs", prog, tuple(plans), hardware, cnd0,
+                         tuple(sorted(units.items())), tuple(sorted(samplers.items()))))
+
+    def color(kind, ch):
+        name = f"{P}{'primary' if kind == 'color0' else 'secondary'}_{ch}"
+        lane.inputs[name] = name[len(P):]
+        return f"quantize12_scalar({name})" if hardware else name
+
+    e = _Emitter(hardware, cnd0, None, color, P, "", f"{P}consts")
 
     def coords(r: ir.Route, prev: dict) -> list:
         if r.src_kind == "t":
-            v = [e.tmp(f"tc{r.src}[i, {c}]") for c in range(4)]
+            v = []
+            for c in range(4):
+                name = f"{P}tc{r.src}_{c}"
+                lane.inputs[name] = f"tc{r.src}[{c}]"
+                v.append(e.tmp(name))
         else:
             v = [prev.get(("r", r.src, c), "F0") for c in range(4)]
         s, t, rr, q = v
@@ -191,6 +215,13 @@ def generate_program_source(prog: ir.Program, plans, hardware: bool, cnd0: str,
         d = rr if r.swizzle == "str_dr" else q
         return [e.tmp(f"{s} / {d}"), e.tmp(f"{t} / {d}"), e.tmp(f"F1 / {d}")]
 
+    lane.args = [f"{P}consts"]
+    for u in sorted(units):
+        if u in samplers:
+            continue
+        lane.args += [f"{P}texels{u}", f"{P}levels{u}", f"{P}iparams{u}", f"{P}fparams{u}"]
+    if any(u not in samplers for u in units):
+        lane.setup.append(f"{P}buf = np.empty(4, np.float32)")
     for p, plan in zip(prog.passes, plans):
         prev = e.cur
         routed = {}
@@ -200,12 +231,23 @@ def generate_program_source(prog: ir.Program, plans, hardware: bool, cnd0: str,
             c3 = coords(r, prev)
             if r.op == "PassTexCoord":
                 vals = c3 + ["F0"]
+            elif r.dst in samplers:
+                key = samplers[r.dst]
+                outs = [e.tmp("F0") for _ in range(key.ncomp)]
+                setup, look, args = tcg.lookup_lane(key, f"{P}s{r.dst}_", c3[0], c3[1], c3[2],
+                                                    None, outs)
+                if f"{P}s{r.dst}_tx" not in lane.args:
+                    lane.setup += setup
+                    lane.args += args
+                e.lines += look
+                vals = [src if isinstance(src, str) else outs[src]
+                        for src in TEXENV_RGBA[units[r.dst]]]
             else:
-                e.lines.append(f"        sample(texels{r.dst}, levels{r.dst}, iparams{r.dst}, "
-                               f"fparams{r.dst}, {c3[0]}, {c3[1]}, {c3[2]}, NAN, buf)")
+                e.lines.append(f"sample({P}texels{r.dst}, {P}levels{r.dst}, {P}iparams{r.dst}, "
+                               f"{P}fparams{r.dst}, {c3[0]}, {c3[1]}, {c3[2]}, NAN, {P}buf)")
                 vals = []
                 for src in TEXENV_RGBA[units[r.dst]]:
-                    vals.append(src if isinstance(src, str) else e.tmp(f"buf[{src}]"))
+                    vals.append(src if isinstance(src, str) else e.tmp(f"{P}buf[{src}]"))
             for ch, v in enumerate(vals):
                 routed[("r", r.dst, ch)] = e.q(e.tmp(f"range_clamp({v})"))
         # a new pass: every register is undefined (0) except what its routing wrote
@@ -215,14 +257,38 @@ def generate_program_source(prog: ir.Program, plans, hardware: bool, cnd0: str,
                 e.cur[("r", reg, ch)] = routed.get(("r", reg, ch), "F0")
         e.alu(p, plan)
     for ch in range(4):
-        e.lines.append(f"        out[i, {ch}] = {e.cur[('r', 0, ch)]}")
+        e.lines.append(f"{P}out{ch} = {e.cur[('r', 0, ch)]}")
+        lane.outputs[f"{P}out{ch}"] = f"r0[{ch}]"
+    lane.body = e.lines
+    from ..texture import kernels
+    lane.env = dict(_namespace(), sample=kernels.sample, np=np, NAN=np.float32(np.nan))
+    if samplers:
+        lane.env.update(tcg.ENV)
+    return lane
+
+
+def generate_program_source(prog: ir.Program, plans, hardware: bool, cnd0: str,
+                            texcoord_sets: tuple, units: dict) -> str:
+    """Source of one kernel for the whole program, routing and sampling included (a loop
+    around :func:`lane_code`).
+
+    ``kernel(tc0, .., primary, secondary, consts, <texels, levels, iparams, fparams per
+    sampled unit>, out)``: ``tc<k>`` (N, 4) for each set in ``texcoord_sets``; ``units`` maps
+    each sampled unit to its base format. Lookups call :func:`gpuemu.texture.kernels.sample`,
+    the per-lane twin of the interpreter's ``Texture.sample``.
+    """
+    lane = lane_code(prog, plans, hardware, cnd0, units)
+    loads = []
+    for name in lane.inputs:
+        base, c = name.rsplit("_", 1)
+        loads.append(f"{name} = {base}[i, {c}]")
+    stores = [f"out[i, {ch}] = out{ch}" for ch in range(4)]
     args = [f"tc{k}" for k in texcoord_sets] + ["primary", "secondary", "consts"]
     for u in sorted(units):
         args += [f"texels{u}", f"levels{u}", f"iparams{u}", f"fparams{u}"]
-    head = [f"def kernel({', '.join(args + ['out'])}):",
-            "    buf = np.empty(4, np.float32)",
-            "    for i in range(out.shape[0]):"]
-    return "\n".join(head + e.lines) + "\n"
+    head = [f"def kernel({', '.join(args + ['out'])}):"] + indent(lane.setup, 1) + \
+        ["    for i in range(out.shape[0]):"]
+    return "\n".join(head + indent(loads + lane.body + stores, 2)) + "\n"
 
 
 def compile_program(prog: ir.Program, plans, hardware: bool, cnd0: str, texcoord_sets: tuple,
@@ -231,11 +297,7 @@ def compile_program(prog: ir.Program, plans, hardware: bool, cnd0: str, texcoord
     src = generate_program_source(prog, plans, hardware, cnd0, texcoord_sets, units)
     fn = _CACHE.get(src)
     if fn is None:
-        from ..texture import kernels
-        ns = dict(_namespace())
-        ns["sample"] = kernels.sample
-        ns["np"] = np
-        ns["NAN"] = np.float32(np.nan)
+        ns = lane_code(prog, plans, hardware, cnd0, units).env
         # error_model="numpy": a division by a zero coordinate gives Inf/NaN as in NumPy
         fn = jit_generated(src, "kernel", ns, "afs", "<afs program kernel>", fastmath=False,
                            error_model="numpy")

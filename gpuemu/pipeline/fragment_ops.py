@@ -361,7 +361,8 @@ def _term_src(color: str, factor: str | None) -> str:
 def _stencil_write_src(op: int, P: str = "") -> list[str]:
     if op == gl.KEEP:
         return []
-    return [f"{P}sbuf[p] = np.uint8((s & {P}nwm) | (({STENCIL_OP_SOURCE[op]}) & {P}wm))",
+    expr = re.sub(r"\b(smax|ref)\b", P + r"\1", STENCIL_OP_SOURCE[op])
+    return [f"{P}sbuf[p] = np.uint8((s & {P}nwm) | (({expr}) & {P}wm))",
             f"{P}swrites += 1"]
 
 

@@ -87,11 +87,16 @@ class FusedStage:
         Data argument name (``lane.args``) -> value for this draw.
     label : str
         What it is, for the draw statistics.
+    errors : dict
+        Data argument name -> message: an int64 (1,) array the lane increments where the
+        staged stage would raise; the draw then raises ValueError(message) (after the draw:
+        the fused routine cannot stop in the middle).
     """
 
     lane: LaneCode
     values: dict = field(default_factory=dict)
     label: str = ""
+    errors: dict = field(default_factory=dict)
 
 
 # ----------------------------------------------------------------------------- binning
@@ -392,30 +397,31 @@ def draw_triangles(plan: DrawPlan, ops: LaneCode, fb, ts, tris, inv_w, zw, vattr
         from .._kernel_cache import run_lanes
         run_lanes(lambda a, b: [run(g) for g in range(a, b)], len(groups), threads=len(groups),
                   min_lanes=1)
+    for name, message in plan.stage.errors.items():
+        if values[name][0]:
+            values[name][0] = 0
+            raise ValueError(message)
     tot = cnt.sum(axis=0)
     return {k: int(v) for k, v in zip(_COUNTERS, tot)}
 
 
 # ----------------------------------------------------------------------------- stages
-def conventional_stage(units_active: list, fog, color_sum: bool, fog_distance_ok=True):
-    """The conventional fragment stage (texture environment, color sum, fog) as lane code,
-    for the states it covers: no texture unit active (texturing that passes the primary
-    color on), color sum on or off, fog off or LINEAR / EXP / EXP2. Raises
-    :class:`Unsupported` otherwise. Same float32 operations as
-    :func:`gpuemu.pipeline.texenv.texenv_shade`."""
-    if units_active:
-        raise Unsupported("conventional texturing with an active texture unit")
+def _check_fog(fog):
     if fog.enabled:
         fog.validate()
         if fog.mode == gl.LINEAR and np.float32(fog.end) == np.float32(fog.start):
             raise Unsupported("LINEAR fog with FOG_START == FOG_END (the staged engine "
                               "reports the error)")
-    lane = LaneCode(key=("conventional", bool(color_sum),
-                         None if not fog.enabled else (fog.mode,)))
+
+
+def color_sum_fog_lines(lane: LaneCode, values: dict, color_sum: bool, fog) -> None:
+    """Append color sum (section 3.9) and fog (section 3.10) to ``lane``: from its ``c_0`` ..
+    ``c_3`` to ``col_0`` .. ``col_3``, the float32 operations of
+    :func:`gpuemu.pipeline.texenv.color_sum_and_fog`."""
+    from .texenv import clamp01_s, exp_f32_s
+
+    _check_fog(fog)
     B = lane.body
-    for k in range(4):
-        B.append(f"c_{k} = clamp01(clamp01(a_COL0_{k}))")
-        lane.inputs[f"a_COL0_{k}"] = "COL0"
     if color_sum:
         for k in range(3):
             lane.inputs[f"a_COL1_{k}"] = "COL1"
@@ -423,7 +429,7 @@ def conventional_stage(units_active: list, fog, color_sum: bool, fog_distance_ok
         B.append("c_3 = clamp01(c_3)")
     if fog.enabled:
         lane.inputs["a_FOGC_0"] = "FOGC"
-        lane.args += ["fog_p"]
+        lane.args.append("fog_p")
         if fog.mode == gl.LINEAR:
             B.append("ff = (fog_p[0] - a_FOGC_0) / (fog_p[0] - fog_p[1])")
         elif fog.mode == gl.EXP:
@@ -434,13 +440,45 @@ def conventional_stage(units_active: list, fog, color_sum: bool, fog_distance_ok
         B.append("ff = clamp01(ff)")
         for k in range(3):
             B.append(f"c_{k} = ff * c_{k} + (F1 - ff) * fog_p[{3 + k}]")
-    B += [f"col_{k} = c_{k}" for k in range(4)]
-    for k in range(4):
-        lane.outputs[f"col_{k}"] = "color"
-    from .texenv import clamp01_s, exp_f32_s
-    lane.env = {"clamp01": clamp01_s, "exp_f32": exp_f32_s, "F1": np.float32(1.0), "np": np}
-    values = {}
-    if fog.enabled:
         values["fog_p"] = np.array([fog.end, fog.start, fog.density, *fog.color[:3]],
                                    np.float32)
+    B += [f"col_{k} = c_{k}" for k in range(4)]
+    lane.outputs.update({f"col_{k}": "color" for k in range(4)})
+    lane.env.update({"clamp01": clamp01_s, "exp_f32": exp_f32_s, "F1": np.float32(1.0),
+                     "np": np})
+    lane.key = lane.key + ("color sum" if color_sum else "",
+                           None if not fog.enabled else ("fog", fog.mode))
+
+
+def with_color_sum_and_fog(stage: FusedStage, color_sum: bool, fog) -> FusedStage:
+    """``stage`` followed by color sum and fog (for a configuration they still follow, as
+    ATI_fragment_shader's)."""
+    lane = LaneCode(body=list(stage.lane.body) + [f"c_{k} = col_{k}" for k in range(4)],
+                    setup=list(stage.lane.setup), inputs=dict(stage.lane.inputs),
+                    outputs={k: v for k, v in stage.lane.outputs.items()
+                             if not k.startswith("col_")},
+                    args=list(stage.lane.args), env=dict(stage.lane.env),
+                    key=("post", stage.lane.key))
+    values = dict(stage.values)
+    color_sum_fog_lines(lane, values, color_sum, fog)
+    return FusedStage(lane, values, stage.label + " + color sum and fog", dict(stage.errors))
+
+
+def conventional_stage(units_active: list, fog, color_sum: bool):
+    """The conventional fragment stage (texture environment, color sum, fog) as lane code,
+    for the states it covers: no texture unit active (texturing that passes the primary
+    color on), color sum on or off, fog off or LINEAR / EXP / EXP2. Raises
+    :class:`Unsupported` otherwise. Same float32 operations as
+    :func:`gpuemu.pipeline.texenv.texenv_shade`."""
+    from .texenv import clamp01_s
+
+    if units_active:
+        raise Unsupported("conventional texturing with an active texture unit")
+    lane = LaneCode(key=("conventional",))
+    for k in range(4):
+        lane.body.append(f"c_{k} = clamp01(clamp01(a_COL0_{k}))")
+        lane.inputs[f"a_COL0_{k}"] = "COL0"
+    lane.env["clamp01"] = clamp01_s
+    values: dict = {}
+    color_sum_fog_lines(lane, values, color_sum, fog)
     return FusedStage(lane, values, "conventional")

@@ -1,0 +1,212 @@
+"""The fused engine (gpuemu.pipeline.fused) gives the staged engine's framebuffer bits.
+
+Compared bit for bit (colour, depth, stencil, the draw counters): every golden scene (the
+celproj renders and the Context command sequences of tests/golden/cases.py), the shipped
+programs as the celproj paths run them, and hypothesis-generated pipeline states (random
+overlapping triangles, blend / depth / stencil / alpha / scissor / logic op / colour mask /
+polygon offset / stipple / fog / colour sum state and framebuffer formats).
+
+Draw states the fused engine cannot serve run staged (the draw statistics say why); where a
+state is meant to be fused, the test also checks that it was.
+"""
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings, strategies as st
+
+from gpuemu import Context, gl
+
+from ..golden.cases import CASES, _context_image, _render
+
+RENDERS = [c for c in CASES if c["settings"]["kind"] == "render"]
+SCENES = [c for c in CASES if c["settings"]["kind"] == "context"]
+#: (path, model) whose fragment stage the fused engine runs (the others fall back, and say so)
+FUSED = {("geforce3", m) for m in ("ea", "emission", "absorption", "mip")} | \
+    {("radeon8500", m) for m in ("ea", "emission", "absorption", "mip")} | {("float", "ea")}
+
+
+def same_bits(a, b) -> bool:
+    a, b = np.asarray(a), np.asarray(b)
+    if a.dtype.kind == "f":
+        return a.shape == b.shape and np.array_equal(a.view(np.uint32 if a.itemsize == 4
+                                                            else np.uint64),
+                                                     b.view(np.uint32 if b.itemsize == 4
+                                                            else np.uint64))
+    return np.array_equal(a, b)
+
+
+@pytest.mark.parametrize("case", RENDERS, ids=[c["name"] for c in RENDERS])
+def test_golden_renders(case):
+    import celproj
+    from celproj import generators
+
+    from ..golden.cases import MESHES
+
+    s = dict(case["settings"])
+    staged = _render(s)
+    s["engine"] = "fused"
+    fused = _render(s)
+    assert same_bits(staged, fused), case["name"]
+    if (s["path"], s["model"]) in FUSED and "offset" not in s:
+        mesh = MESHES[s["mesh"]](generators)
+        r = celproj.render(mesh, size=tuple(s["size"]), path=s["path"], model=s["model"],
+                           view=tuple(s["view"]), table_size=s["table_size"],
+                           engine="fused", edge_fix=s["edge_fix"], progress=False)
+        assert set(r.stats["engines"]) == {"fused"}, r.stats["engines"]
+
+
+@pytest.mark.parametrize("case", SCENES, ids=[c["name"] for c in SCENES])
+def test_golden_context_scenes(case):
+    s = case["settings"]
+    assert same_bits(_context_image(s, "numba"), _context_image(s, "fused")), case["name"]
+
+
+# ------------------------------------------------------------------ generated states
+def _fog(ctx, mode):
+    ctx.Enable(gl.FOG)
+    ctx.Fogf(gl.FOG_MODE, mode)
+    ctx.Fogfv(gl.FOG_COLOR, [0.9, 0.1, 0.4, 1.0])
+    ctx.Fogf(gl.FOG_START, 0.5)
+    ctx.Fogf(gl.FOG_END, 3.0)
+    ctx.Fogf(gl.FOG_DENSITY, 0.7)
+
+
+#: State recipes: each changes the fused kernel's code (its cache key), so the test compiles
+#: one kernel per recipe; the geometry, colours and constants drawn by hypothesis are data.
+RECIPES = {
+    "over": dict(blend=(gl.FUNC_ADD, gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA)),
+    "premultiplied_over_depth": dict(blend=(gl.FUNC_ADD, gl.ONE, gl.ONE_MINUS_SRC_ALPHA),
+                                     depth=gl.LEQUAL),
+    "add_constant": dict(blend=(gl.FUNC_ADD, gl.CONSTANT_COLOR, gl.ONE_MINUS_CONSTANT_ALPHA)),
+    "subtract_saturate": dict(blend=(gl.FUNC_REVERSE_SUBTRACT, gl.SRC_ALPHA_SATURATE,
+                                     gl.DST_COLOR)),
+    "max_masked": dict(blend=(gl.MAX, gl.ONE, gl.ONE), mask=(True, False, True, True)),
+    "depth_less_offset": dict(depth=gl.LESS, offset=True, cull=gl.BACK),
+    "depth_greater_nowrite": dict(depth=gl.GREATER, depth_mask=False, clear_depth=0.0),
+    "stencil": dict(stencil=(gl.NOTEQUAL, gl.INCR_WRAP, gl.DECR, gl.INVERT), depth=gl.LESS),
+    "alpha_scissor": dict(alpha=gl.GEQUAL, scissor=True),
+    "logic_xor_stipple": dict(logic=gl.XOR, stipple=True),
+    "fog_linear_colorsum": dict(fog=gl.LINEAR, color_sum=True),
+    "fog_exp2_flat": dict(fog=gl.EXP2, flat=True, cull=gl.FRONT),
+    "float_buffer_over": dict(color="float32", blend=(gl.FUNC_ADD, gl.ONE,
+                                                      gl.ONE_MINUS_SRC_ALPHA), fog=gl.EXP),
+}
+
+
+def _scene(engine, recipe, seed, n_tris, w, h, values):
+    r = RECIPES[recipe]
+    rng = np.random.default_rng(seed)
+    ctx = Context(w, h, color=r.get("color", "rgba8"), depth=True, stencil=True,
+                  engine=engine, strict=True)
+    ctx.ClearColor(*values["clear"])
+    if "clear_depth" in r:
+        ctx.ClearDepth(r["clear_depth"])
+    ctx.ClearStencil(3)
+    ctx.Clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT | gl.STENCIL_BUFFER_BIT)
+    if "blend" in r:
+        eq, sf, df = r["blend"]
+        ctx.Enable(gl.BLEND)
+        ctx.BlendEquation(eq)
+        ctx.BlendFunc(sf, df)
+        ctx.BlendColor(*values["const"])
+    if "depth" in r:
+        ctx.Enable(gl.DEPTH_TEST)
+        ctx.DepthFunc(r["depth"])
+        ctx.DepthMask(r.get("depth_mask", True))
+    if "mask" in r:
+        ctx.ColorMask(*r["mask"])
+    if r.get("offset"):
+        ctx.Enable(gl.POLYGON_OFFSET_FILL)
+        ctx.PolygonOffset(values["factor"], values["units"])
+    if "cull" in r:
+        ctx.Enable(gl.CULL_FACE)
+        ctx.CullFace(r["cull"])
+    if "stencil" in r:
+        func, sfail, zfail, zpass = r["stencil"]
+        ctx.Enable(gl.STENCIL_TEST)
+        ctx.StencilFunc(func, values["sref"], 0xFF)
+        ctx.StencilOp(sfail, zfail, zpass)
+    if "alpha" in r:
+        ctx.Enable(gl.ALPHA_TEST)
+        ctx.AlphaFunc(r["alpha"], values["aref"])
+    if r.get("scissor"):
+        ctx.Enable(gl.SCISSOR_TEST)
+        ctx.Scissor(2, 3, w - 5, h - 7)
+    if "logic" in r:
+        ctx.Enable(gl.COLOR_LOGIC_OP)
+        ctx.LogicOp(r["logic"])
+    if r.get("stipple"):
+        ctx.Enable(gl.POLYGON_STIPPLE)
+        ctx.PolygonStipple(np.asarray(values["stipple"], np.uint8))
+    if "fog" in r:
+        _fog(ctx, r["fog"])
+    if r.get("color_sum"):
+        ctx.Enable(gl.COLOR_SUM)
+    if r.get("flat"):
+        ctx.ShadeModel(gl.FLAT)
+    pos = rng.uniform(-1.3, 1.3, (3 * n_tris, 4)).astype(np.float32)
+    pos[:, 3] = rng.uniform(0.4, 2.0, 3 * n_tris)
+    pos[:, 2] = rng.uniform(-1.2, 1.2, 3 * n_tris) * pos[:, 3]
+    col = rng.uniform(-0.3, 1.3, (3 * n_tris, 4)).astype(np.float32)
+    sec = rng.uniform(-0.3, 1.3, (3 * n_tris, 4)).astype(np.float32)
+    fogc = rng.uniform(-1, 4, (3 * n_tris,)).astype(np.float32)
+    stats = []
+    for k in range(0, 3 * n_tris, 3 * max(1, n_tris // 3)):      # several draws
+        sl = slice(k, k + 3 * max(1, n_tris // 3))
+        stats.append(ctx.draw(gl.TRIANGLES, pos[sl], color=col[sl], secondary_color=sec[sl],
+                              fog_coord=fogc[sl]))
+    fb = ctx.framebuffer
+    return fb, stats, ctx
+
+
+_values = st.fixed_dictionaries({
+    "clear": st.tuples(*[st.floats(0, 1, width=32)] * 4),
+    "const": st.tuples(*[st.floats(-0.5, 1.5, width=32)] * 4),
+    "factor": st.sampled_from([-2.0, 0.0, 1.0, 3.5]),
+    "units": st.sampled_from([-4.0, 0.0, 1.0, 50.0]),
+    "sref": st.integers(0, 6),
+    "aref": st.floats(0, 1, width=32),
+    "stipple": st.lists(st.integers(0, 255), min_size=128, max_size=128),
+})
+
+
+@settings(max_examples=40, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(recipe=st.sampled_from(sorted(RECIPES)), seed=st.integers(0, 2 ** 16),
+       n_tris=st.integers(1, 40), w=st.integers(1, 70), h=st.integers(1, 50), values=_values)
+def test_generated_states(recipe, seed, n_tris, w, h, values):
+    a, sa, _ = _scene("numba", recipe, seed, n_tris, w, h, values)
+    b, sb, _ = _scene("fused", recipe, seed, n_tris, w, h, values)
+    assert same_bits(a.color, b.color), recipe
+    assert same_bits(a.depth, b.depth), recipe
+    assert same_bits(a.stencil, b.stencil), recipe
+    for x, y in zip(sa, sb):
+        assert y.engine == "fused" or not y.fragments, (recipe, y.fallback)
+        assert x.fragments == y.fragments and x.killed == y.killed, recipe
+        assert x.blended == y.blended and x.written == y.written, recipe
+        assert x.counters == y.counters, recipe
+
+
+def test_every_recipe_is_exercised_and_fused():
+    """Each recipe renders something and runs fused (no silent fallback)."""
+    vals = {"clear": (0.1, 0.2, 0.3, 0.4), "const": (0.3, 0.6, 0.9, 0.5), "factor": 1.0,
+            "units": 1.0, "sref": 2, "aref": 0.4, "stipple": [0x5A, 0xC3] * 64}
+    for recipe in RECIPES:
+        a, sa, _ = _scene("numba", recipe, 7, 30, 48, 40, vals)
+        b, sb, ctx = _scene("fused", recipe, 7, 30, 48, 40, vals)
+        assert same_bits(a.color, b.color) and same_bits(a.depth, b.depth), recipe
+        assert same_bits(a.stencil, b.stencil), recipe
+        assert sum(s.fragments for s in sb) > 0, recipe
+        assert set(ctx.engine_draws) == {"fused"}, (recipe, ctx.engine_draws)
+
+
+def test_fallback_is_reported():
+    ctx = Context(16, 16, engine="fused")
+    ctx.PolygonMode(gl.FRONT_AND_BACK, gl.LINE)
+    st_ = ctx.draw(gl.TRIANGLES, np.array([[-1, -1], [1, -1], [0, 1]], np.float32))
+    assert st_.engine == "numba" and "PolygonMode" in st_.fallback
+    ctx.PolygonMode(gl.FRONT_AND_BACK, gl.FILL)
+    st_ = ctx.draw(gl.TRIANGLES, np.array([[-1, -1], [1, -1], [0, 1]], np.float32))
+    assert st_.engine == "fused" and st_.fallback == ""
+    assert ctx.engine_draws == {"numba (PolygonMode POINT / LINE)": 1, "fused": 1}
