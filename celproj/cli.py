@@ -141,6 +141,10 @@ def _add_render_arguments(r: argparse.ArgumentParser) -> None:
                    help="build the vertex arrays relative to an origin near the mesh, the "
                         "translation folded into the modelview in float64 (default auto: "
                         "where the mesh's offset would cost float32 positions over 4 bits)")
+    r.add_argument("--engine", default="fused", choices=("fused", "numba", "numpy"),
+                   help="the emulator's engine: fused (default: one generated routine per draw "
+                        "state), numba (stage at a time, compiled) or numpy (stage at a time, "
+                        "the reference interpreter); the same image bits")
     r.add_argument("--json", action="store_true",
                    help="print one JSON object with settings, camera, counts and times")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
@@ -291,7 +295,7 @@ def _render_and_save(args, warn):
                    table_size=args.table_size,
                    progress=False if args.no_progress else None,
                    edge_fix=args.edge_fix, force=tuple(args.force or ()),
-                   recentre=args.recentre, model_options=options)
+                   recentre=args.recentre, model_options=options, engine=args.engine)
     res.stats["settings"]["output"] = args.output
     res.save(args.output)
     return res

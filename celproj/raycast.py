@@ -561,7 +561,7 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
                    max_passes: int | None = None, time_limit: float | None = None,
                    opacity_threshold: float | None = None, reentry: bool = True,
                    early_depth_test: bool = True, conservative_entry: bool = True,
-                   engine: str = "numba", limits: str | None = None, cells_per_row: int | None = None,
+                   engine: str = "fused", limits: str | None = None, cells_per_row: int | None = None,
                    on_pass=None, scalar: str | None = None, encoded: CellTextures | None = None):
     """Render a tetrahedral mesh by multi-pass ray casting on the emulated GL.
 
@@ -606,7 +606,7 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
         just after a reflex edge of the boundary gets its entry also where the snapped
         rasterization leaves the pixel centre just outside the face; False: the faces as
         they are (such a ray is not restarted and misses the rest of the mesh).
-    engine : {"numba", "numpy"}
+    engine : {"fused", "numba", "numpy"}
         Executors of the context and of the fragment programs (bit-identical images).
     limits : str, optional
         ARB_fragment_program limits profile (default ``"radeon9700"``).
@@ -640,8 +640,8 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
     if model not in ("ea", "emission_absorption"):
         raise RaycastError(f"the ray caster composites emission-absorption only (model 'ea'), "
                            f"got {model!r}")
-    if engine not in ("numba", "numpy"):
-        raise RaycastError(f"engine must be 'numba' or 'numpy', got {engine!r}")
+    if engine not in ("fused", "numba", "numpy"):
+        raise RaycastError(f"engine must be 'fused', 'numba' or 'numpy', got {engine!r}")
     if table_format not in ("rgba8", "float32"):
         raise RaycastError(f"table_format must be 'rgba8' or 'float32', got {table_format!r}")
     if max_passes is not None and int(max_passes) < 0:
@@ -746,7 +746,9 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
     # The float render target (NV_float_buffer) keeps result.color unclamped: the [0, 1]
     # clamp of ARB_fragment_program 3.11.4.4 is the fixed-point buffers' conversion. None of
     # the programs writes result.depth, so the context may test depth before shading.
-    shaders = {k: fp.bind(env=env, engine=engine, clamp_color=False) for k, fp in progs.items()}
+    # the programs' own (staged) kernels: Numba's behind the fused engine
+    shaders = {k: fp.bind(env=env, engine="numba" if engine == "fused" else engine,
+                          clamp_color=False) for k, fp in progs.items()}
     n_instr = {k: len(fp.program.instructions) for k, fp in progs.items()}
 
     # The boundary faces are in the maps' coordinates (x - origin): the translation is
@@ -993,7 +995,7 @@ def options_from_args(args) -> dict:
 
 def render_for_path(renderer, *, size=(256, 256), model: str = "ea", tf=None, view=(30.0, 20.0),
                     zoom: float = 1.0, camera=None, table_size: int = 64,
-                    length_size: int | None = None, engine: str = "numba", **options):
+                    length_size: int | None = None, engine: str = "fused", **options):
     """``Renderer.render(path="raycast", ...)``: the ray caster with the cell projection's
     options (the mesh of ``renderer``, size, model, tf, view, zoom, camera, table size,
     engine) plus :func:`render_raycast`'s own (``max_passes``, ``time_limit``, ...). Options

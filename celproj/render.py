@@ -417,7 +417,7 @@ class Renderer:
                camera: Camera | None = None, table_size: int = DEFAULT_TABLE_SIZE,
                length_size: int | None = None, min_texture_size: int = 32,
                precision: str | None = None, batch_cells: int = DEFAULT_BATCH_CELLS,
-               ordering: str = "auto", progress=None, engine: str = "numba",
+               ordering: str = "auto", progress=None, engine: str = "fused",
                model_options: dict | None = None, edge_fix=None,
                reference_tol: float = 1e-6, force=(), recentre="auto",
                draw_observers=()) -> RenderResult:

@@ -309,7 +309,7 @@ class Context(ArbFragmentProgramMixin):
     """
 
     def __init__(self, width: int, height: int, color: str = "rgba8", depth: bool = True, *,
-                 strict: bool = False, engine: str = "numba", subpixel_bits: int = 8,
+                 strict: bool = False, engine: str = "fused", subpixel_bits: int = 8,
                  depth_bits: int = 24, alpha: bool = True, guard_band: float = 16.0,
                  aux_buffers: int = 0, early_depth_test: bool = False, stencil: bool = False,
                  stencil_bits: int = 8) -> None:
