@@ -13,7 +13,9 @@ Choices where the text leaves a gap (see docs/ati_fragment_shader.md):
 """
 from __future__ import annotations
 
-from ..diagnostics import DiagnosticSink, ProgramError, SourcePos
+from ..diagnostics import DiagnosticSink, SourcePos
+from ..lang.cursor import Cursor
+from ..lang.lexer import int_text, int_value
 from . import ir
 from .lexer import Token, tokenize
 
@@ -38,33 +40,15 @@ class _Sync(Exception):
     pass
 
 
-class _Parser:
+class _Parser(Cursor):
     def __init__(self, text: str, source: str, texture_units: int = ir.NUM_TEXTURE_UNITS):
         self.units = texture_units
         self.text = text
         self.source = source
-        self.sink = DiagnosticSink(text, source)
-        self.toks = tokenize(text, self.sink)
-        self.i = 0
+        sink = DiagnosticSink(text, source)
+        super().__init__(tokenize(text, sink), sink)
         self.consts = {}          # index -> ConstBinding
         self.families = {}        # texcoord set -> ("str" | "stq", first token)
-
-    @property
-    def tok(self) -> Token:
-        return self.toks[self.i]
-
-    def peek(self, k: int = 1) -> Token:
-        return self.toks[min(self.i + k, len(self.toks) - 1)]
-
-    def advance(self) -> Token:
-        t = self.toks[self.i]
-        if t.kind != "eof":
-            self.i += 1
-        return t
-
-    def error(self, tok, message: str) -> None:
-        line, col = (tok.line, tok.column) if isinstance(tok, Token) else (tok.line, tok.column)
-        self.sink.error(line, col, message)
 
     @staticmethod
     def _found(t: Token) -> str:
@@ -214,9 +198,10 @@ class _Parser:
                 raise _Sync()
             self.advance()
             self.expect_punct("]")
-            k = int(nt.value)
+            k = int_value(nt.value)
             if k > 7:
-                self.error(nt, f"program.{s.value}[{k}]: the parameter number must be 0 .. 7")
+                self.error(nt, f"program.{s.value}[{int_text(nt.value.lstrip('0') or '0')}]: "
+                               "the parameter number must be 0 .. 7")
             return ir.ConstBinding(idx, s.value, param=k, pos=self.pos(name))
         if t.kind == "punct" and t.value == "{":
             self.advance()
@@ -310,7 +295,7 @@ class _Parser:
 
     def reg_index(self, t: Token, what: str = "register") -> int:
         if t.kind == "word" and len(t.value) >= 2 and t.value[0] == "r" and t.value[1:].isdigit():
-            k = int(t.value[1:])
+            k = int_value(t.value[1:])
             if k < min(ir.NUM_REGISTERS, self.units):
                 return k
             if k < ir.NUM_REGISTERS:
@@ -330,7 +315,7 @@ class _Parser:
         self.expect_punct(",")
         st = self.tok
         if st.kind == "word" and len(st.value) >= 2 and st.value[0] == "t" and st.value[1:].isdigit():
-            kind, src = "t", int(st.value[1:])
+            kind, src = "t", int_value(st.value[1:])
             if src >= ir.NUM_TEXTURE_UNITS:
                 self.error(st, f"there is no texture coordinate set {st.value} (t0 .. t5)")
             elif src >= self.units:
@@ -436,7 +421,7 @@ class _Parser:
         if t.kind == "word" and t.value[0] == "r" and t.value[1:].isdigit():
             kind, index = "r", self.reg_index(t)
         elif t.kind == "word" and t.value[0] == "c" and t.value[1:].isdigit():
-            k = int(t.value[1:])
+            k = int_value(t.value[1:])
             if k >= ir.NUM_CONSTANTS:
                 self.error(t, f"there is no program constant {t.value} (c0 .. c7)")
                 raise _Sync()
@@ -526,5 +511,5 @@ def parse(text: str, source: str = "<string>", texture_units: int = ir.NUM_TEXTU
     if p.sink.errors and not text.lstrip().startswith("!!"):
         # No header at all: still report what is wrong in the statements themselves.
         p.statements_for_diagnostics()
-        raise ProgramError(p.sink.errors)
+        p.sink.raise_if_errors()
     return p.program()

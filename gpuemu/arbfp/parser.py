@@ -25,6 +25,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from ..diagnostics import DiagnosticSink, SourcePos
+from ..lang.cursor import Cursor
+from ..lang.lexer import MAX_INT_DIGITS, int_text, int_value
 from . import ir
 from .lexer import Token, tokenize
 
@@ -105,11 +107,9 @@ def _f32(x: float) -> float:
         return float(np.float32(x))
 
 
-class _Parser:
+class _Parser(Cursor):
     def __init__(self, toks: list, sink: DiagnosticSink, limits: Limits):
-        self.toks = toks
-        self.i = 0
-        self.sink = sink
+        super().__init__(toks, sink)
         self.lim = limits
         self.names: dict = {}
         self.params: list = []
@@ -125,19 +125,6 @@ class _Parser:
         self.bstart: Token | None = None
 
     # -- token helpers -----------------------------------------------------------------------
-    @property
-    def tok(self) -> Token:
-        return self.toks[self.i]
-
-    def peek(self, k: int = 1) -> Token:
-        return self.toks[min(self.i + k, len(self.toks) - 1)]
-
-    def next(self) -> Token:
-        t = self.toks[self.i]
-        if t.kind != "EOF":
-            self.i += 1
-        return t
-
     def at(self, text: str) -> bool:
         t = self.tok
         return t.kind in ("PUNCT", "IDENT", "TARGET") and t.text == text
@@ -145,30 +132,33 @@ class _Parser:
     def expect(self, text: str, what: str | None = None) -> Token:
         if not self.at(text):
             raise _Syntax(self.tok, f"expected {what or repr(text)}, found {self._desc(self.tok)}")
-        return self.next()
+        return self.advance()
 
     def ident(self, what: str = "an identifier") -> Token:
         if self.tok.kind != "IDENT":
             raise _Syntax(self.tok, f"expected {what}, found {self._desc(self.tok)}")
-        return self.next()
+        return self.advance()
 
     def integer(self, what: str = "an integer") -> tuple:
         t = self.tok
         if t.kind != "INT":
             raise _Syntax(t, f"expected {what}, found {self._desc(t)}")
-        self.next()
-        return int(t.text), t
+        self.advance()
+        return int_value(t.text), t
 
     @staticmethod
     def _desc(t: Token) -> str:
         return "end of program" if t.kind == "EOF" else repr(t.text)
 
-    def error(self, tok: Token, message: str) -> None:
-        self.sink.error(tok.line, tok.column, message)
+    @staticmethod
+    def _int(value: int, tok: Token) -> str:
+        """An integer for a message (as written when it is too long to be converted)."""
+        return str(value) if value < 10 ** MAX_INT_DIGITS else int_text(tok.text)
 
     def check_range(self, value: int, tok: Token, limit: int, what: str, name: str) -> int:
         if not 0 <= value < limit:
-            self.error(tok, f"{what} {value} out of range (0 to {name}-1 = {limit - 1})")
+            self.error(tok, f"{what} {self._int(value, tok)} out of range "
+                            f"(0 to {name}-1 = {limit - 1})")
             return 0
         return value
 
@@ -210,7 +200,7 @@ class _Parser:
                 self.error(t, "program must end with \"END\"")
                 return
             if t.kind == "IDENT" and t.text == "END":
-                self.next()
+                self.advance()
                 if self.tok.kind != "EOF":
                     self.error(self.tok, "text after END is not part of the program")
                 return
@@ -224,11 +214,11 @@ class _Parser:
             self.error(e.tok, e.message)
             # Skip to the end of the statement (never past END).
             if self.i == start and self.tok.kind != "EOF" and not self.at(";"):
-                self.next()
+                self.advance()
             while self.tok.kind != "EOF" and not self.at(";") and not self.at("END"):
-                self.next()
+                self.advance()
             if self.at(";"):
-                self.next()
+                self.advance()
 
     def option(self) -> None:
         self.expect("OPTION")
@@ -268,7 +258,7 @@ class _Parser:
         return t
 
     def decl_temp(self) -> None:
-        self.next()
+        self.advance()
         while True:
             t = self.new_name()
             before = len(self.names)
@@ -278,10 +268,10 @@ class _Parser:
                 self.temp_pos.append(t)
             if not self.at(","):
                 break
-            self.next()
+            self.advance()
 
     def decl_attrib(self) -> None:
-        self.next()
+        self.advance()
         t = self.new_name()
         self.expect("=")
         b = self.tok
@@ -291,7 +281,7 @@ class _Parser:
         self.declare(t, _Symbol("attrib", idx, SourcePos(t.line, t.column)))
 
     def decl_output(self) -> None:
-        self.next()
+        self.advance()
         t = self.new_name()
         self.expect("=")
         if not self.at("result"):
@@ -300,7 +290,7 @@ class _Parser:
         self.declare(t, _Symbol("output", idx, SourcePos(t.line, t.column)))
 
     def decl_alias(self) -> None:
-        self.next()
+        self.advance()
         t = self.new_name()
         self.expect("=")
         r = self.ident("an established variable name")
@@ -311,18 +301,19 @@ class _Parser:
         self.declare(t, sym)
 
     def decl_param(self) -> None:
-        self.next()
+        self.advance()
         t = self.new_name()
         pos = SourcePos(t.line, t.column)
         if self.at("["):
-            self.next()
+            self.advance()
             size = None
             size_tok = None
             if not self.at("]"):
                 size, size_tok = self.integer("an array size")
                 if not 1 <= size <= self.lim.max_parameters:
-                    self.error(size_tok, f"array size {size} out of range (1 to "
-                                         f"MAX_PROGRAM_PARAMETERS_ARB = {self.lim.max_parameters})")
+                    self.error(size_tok, f"array size {self._int(size, size_tok)} out of range "
+                                         f"(1 to MAX_PROGRAM_PARAMETERS_ARB = "
+                                         f"{self.lim.max_parameters})")
                     size = None
                     size_tok = None
             self.expect("]")
@@ -332,7 +323,7 @@ class _Parser:
             while True:
                 entries.extend(self.param_multiple_item())
                 if self.at(","):
-                    self.next()
+                    self.advance()
                     continue
                 break
             self.expect("}", "'}' or ',' in the parameter array initialiser")
@@ -355,13 +346,13 @@ class _Parser:
         if t.text == "color":
             which = "primary"
             if self.at(".") and self.peek().text in ("primary", "secondary"):
-                self.next()
-                which = self.next().text
+                self.advance()
+                which = self.advance().text
             return self.add_attrib(f"fragment.color.{which}")
         if t.text == "texcoord":
             n = 0
             if self.at("["):
-                self.next()
+                self.advance()
                 n, nt = self.integer("a texture coordinate set number")
                 self.expect("]")
                 n = self.check_range(n, nt, self.lim.max_texture_coords,
@@ -387,15 +378,15 @@ class _Parser:
             if required:
                 raise _Syntax(self.tok, f"expected '[' and a {what} number")
             return 0
-        self.next()
+        self.advance()
         n, nt = self.integer(f"a {what} number")
         self.expect("]")
         return self.check_range(n, nt, limit, what, name)
 
     def opt_face(self) -> str:
         if self.at(".") and self.peek().text in ("front", "back"):
-            self.next()
-            return self.next().text
+            self.advance()
+            return self.advance().text
         return "front"
 
     def state_item(self, multiple: bool) -> list:
@@ -425,8 +416,8 @@ class _Parser:
             return [f"state.light[{n}].{p.text}"]
         if k == "lightmodel":
             if self.at(".") and self.peek().text == "ambient":
-                self.next()
-                self.next()
+                self.advance()
+                self.advance()
                 return ["state.lightmodel.ambient"]
             face = self.opt_face()
             self.expect(".")
@@ -489,18 +480,18 @@ class _Parser:
             raise _Syntax(t, f"'{k}' is not a matrix (modelview, projection, mvp, texture, "
                              f"palette, program)")
         if self.at(".") and self.peek().text in ("inverse", "transpose", "invtrans"):
-            self.next()
-            base += "." + self.next().text
+            self.advance()
+            base += "." + self.advance().text
         rows = None
         if self.at(".") and self.peek().text == "row":
-            self.next()
-            self.next()
+            self.advance()
+            self.advance()
             self.expect("[")
             a, at = self.integer("a matrix row number")
             a = self.check_range(a, at, 4, "matrix row", "4")
             b = a
             if self.at(".."):
-                dd = self.next()
+                dd = self.advance()
                 b, bt = self.integer("a matrix row number")
                 b = self.check_range(b, bt, 4, "matrix row", "4")
                 if not multiple:
@@ -532,7 +523,7 @@ class _Parser:
         a = self.check_range(a, at, lim, f"program {t.text} parameter", name)
         b = a
         if self.at(".."):
-            dd = self.next()
+            dd = self.advance()
             b, bt = self.integer(f"a program {t.text} parameter number")
             b = self.check_range(b, bt, lim, f"program {t.text} parameter", name)
             if not multiple:
@@ -548,18 +539,18 @@ class _Parser:
     def signed_float(self) -> float:
         sign = 1.0
         if self.at("-") or self.at("+"):
-            sign = -1.0 if self.next().text == "-" else 1.0
+            sign = -1.0 if self.advance().text == "-" else 1.0
         t = self.tok
         if t.kind not in ("INT", "FLOAT"):
             raise _Syntax(t, f"expected a number, found {self._desc(t)}")
-        self.next()
+        self.advance()
         return _f32(sign * float(t.text))
 
     def const_vector(self) -> ir.ParamBinding:
         self.expect("{")
         vals = [self.signed_float()]
         while self.at(","):
-            c = self.next()
+            c = self.advance()
             if len(vals) == 4:
                 raise _Syntax(c, "a constant vector has at most four components")
             vals.append(self.signed_float())
@@ -610,7 +601,7 @@ class _Parser:
         if self.at("{"):
             return "param", self.add_param(self.const_vector())
         if t.kind in ("INT", "FLOAT"):
-            self.next()
+            self.advance()
             v = _f32(float(t.text))
             return "param", self.add_param(ir.ParamBinding("const", (v, v, v, v)))
         if self.at("result"):
@@ -619,14 +610,14 @@ class _Parser:
             return "temp", 0
         if t.kind != "IDENT":
             raise _Syntax(t, f"expected a source register, found {self._desc(t)}")
-        self.next()
+        self.advance()
         if t.text in _RESERVED:
             raise _Syntax(t, f"'{t.text}' is a reserved keyword, not a register")
         sym = self.names.get(t.text)
         if sym is None:
             self.error(t, f"'{t.text}' is not a declared variable")
             if self.at("["):
-                self.next()
+                self.advance()
                 self.integer()
                 self.expect("]")
             return "temp", 0
@@ -634,17 +625,17 @@ class _Parser:
             if not self.at("["):
                 self.error(t, f"parameter array '{t.text}' must be indexed ({t.text}[n])")
                 return "param", sym.value[0]
-            self.next()
+            self.advance()
             n, nt = self.integer("an array index")
             self.expect("]")
             if n >= len(sym.value):
-                self.error(nt, f"array index {n} out of range: '{t.text}' has "
+                self.error(nt, f"array index {self._int(n, nt)} out of range: '{t.text}' has "
                                f"{len(sym.value)} entries")
                 return "param", sym.value[0]
             return "param", sym.value[n]
         if self.at("["):
             self.error(self.tok, f"'{t.text}' is not a parameter array and cannot be indexed")
-            self.next()
+            self.advance()
             self.integer()
             self.expect("]")
         if sym.kind == "output":
@@ -659,7 +650,7 @@ class _Parser:
                 raise _Syntax(self.tok, "a scalar operand needs a component suffix "
                                         "(.x, .y, .z, .w, .r, .g, .b or .a)")
             return ir.IDENTITY_SWIZZLE
-        self.next()
+        self.advance()
         t = self.ident("a swizzle suffix")
         s = t.text
         for names in ("xyzw", "rgba"):
@@ -677,7 +668,7 @@ class _Parser:
     def src(self, scalar: bool) -> ir.SrcReg:
         negate = False
         if self.at("-") or self.at("+"):
-            negate = self.next().text == "-"
+            negate = self.advance().text == "-"
         st = self.tok
         file, index = self.src_reg()
         sw = self.suffix(scalar)
@@ -689,7 +680,7 @@ class _Parser:
         if self.at("result"):
             file, index = "output", self.result_binding()
         elif t.kind == "IDENT" and t.text not in _RESERVED:
-            self.next()
+            self.advance()
             sym = self.names.get(t.text)
             if sym is None:
                 self.error(t, f"'{t.text}' is not a declared variable")
@@ -707,7 +698,7 @@ class _Parser:
                               f"written")
                 file, index = "temp", 0
                 if sym.kind == "array" and self.at("["):
-                    self.next()
+                    self.advance()
                     self.integer()
                     self.expect("]")
         elif self.at("fragment") or self.at("state") or self.at("program"):
@@ -716,7 +707,7 @@ class _Parser:
             raise _Syntax(t, f"expected a destination register, found {self._desc(t)}")
         mask = "xyzw"
         if self.at("."):
-            self.next()
+            self.advance()
             m = self.ident("a write mask")
             mask = None
             for names in ("xyzw", "rgba"):
@@ -738,13 +729,13 @@ class _Parser:
                 self.expect(",", "',' in the extended swizzle (four components)")
             neg = False
             if self.at("-") or self.at("+"):
-                neg = self.next().text == "-"
+                neg = self.advance().text == "-"
             t = self.tok
             if t.kind == "INT" and t.text in ("0", "1"):
-                self.next()
+                self.advance()
                 comps.append((ir.SWZ_ZERO if t.text == "0" else ir.SWZ_ONE, neg))
             elif t.kind == "IDENT" and len(t.text) == 1 and t.text in "xyzwrgba":
-                self.next()
+                self.advance()
                 if t.text in "xyzw":
                     sets.add("xyzw")
                     comps.append(("xyzw".index(t.text), neg))
@@ -759,7 +750,7 @@ class _Parser:
         return tuple(comps)
 
     def instruction(self) -> None:
-        t = self.next()
+        t = self.advance()
         name = t.text
         sat = name.endswith(_SAT) and name != "KIL"
         op = name[:-len(_SAT)] if sat else name
@@ -794,7 +785,7 @@ class _Parser:
             if tt.text not in ir.TARGETS or tt.kind not in ("TARGET", "IDENT"):
                 raise _Syntax(tt, f"expected a texture target (1D, 2D, 3D, CUBE, RECT), found "
                                   f"{self._desc(tt)}")
-            self.next()
+            self.advance()
             self.instructions.append(ir.Instruction(op, sat, d, (s,), None, unit, tt.text, pos))
             return
         if op in ir.SCALAR_OPCODES:
@@ -879,7 +870,7 @@ def _check_limits(p: _Parser, program: ir.Program, end: Token) -> None:
 
     def at_ins(items, k):
         if k < len(items) and items[k].pos is not None:
-            return Token("", "", items[k].pos.line, items[k].pos.column)
+            return items[k].pos
         return end
 
     def over(count, limit, what, name, reduce, where):

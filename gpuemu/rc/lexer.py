@@ -2,46 +2,40 @@
 
 A register word with a component suffix (``tex0.rgb``, ``spare0.a``, ``col1.b``, ``out.rgb``)
 is one token, so a free-standing ``.`` is always the dot-product operator, as in nvparse.
+Whitespace is spaces, tabs and line breaks (:mod:`gpuemu.lang.text`); comments are
+``/* ... */``, ``// ...`` and ``# ...``.
 """
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
 
 from ..diagnostics import DiagnosticSink
+from ..lang.lexer import Rule, Token, TokenTable
 
-__all__ = ["Token", "tokenize", "HEADER", "REGISTER_WORDS"]
+__all__ = ["Token", "tokenize", "HEADER", "REGISTER_WORDS", "TABLE"]
 
 HEADER = "!!RC1.0"
 REGISTER_WORDS = frozenset({
     "col0", "col1", "tex0", "tex1", "tex2", "tex3", "spare0", "spare1", "fog",
     "const0", "const1", "zero", "one", "discard", "final_product", "color_sum", "out",
 })
+_WHITESPACE = " \t\r\n"
 
-_TOKEN = re.compile(r"""
-    (?P<ws>[ \t\r\n]+)
-  | (?P<comment>/\*.*?\*/|//[^\n]*|\#[^\n]*)
-  | (?P<badcomment>/\*)
-  | (?P<num>[0-9]+(?:\.[0-9]*)?|\.[0-9]+)
-  | (?P<word>[A-Za-z_][A-Za-z_0-9]*)(?P<suffix>\.[A-Za-z_][A-Za-z_0-9]*)?
-  | (?P<punct>[{}();,.*+=\-])
-""", re.VERBOSE | re.DOTALL)
-
-
-@dataclass(frozen=True)
-class Token:
-    """``kind`` is ``"word"``, ``"num"``, ``"punct"`` or ``"eof"``; ``suffix`` is the
-    component suffix of a register word (``"rgb"``, ``"a"``, ``"b"``) or None."""
-
-    kind: str
-    value: str
-    line: int
-    column: int
-    suffix: str | None = None
+TABLE = TokenTable([
+    Rule(None, r"[ \t\r\n]+"),
+    Rule(None, r"/\*.*?\*/|//[^\r\n]*|\#[^\r\n]*", comment=True),
+    Rule(None, r"/\*", error="unterminated /* comment", stop=True),
+    Rule("num", r"[0-9]+(?:\.[0-9]*)?|\.[0-9]+"),
+    # a word and its suffix; split below unless the word is a register
+    Rule("word", r"[A-Za-z_][A-Za-z_0-9]*(?:\.[A-Za-z_][A-Za-z_0-9]*)?"),
+    Rule("punct", r"[{}();,.*+=\-]"),
+], eof="eof", invalid=lambda ch: f"unexpected character {ch!r}", flags=re.DOTALL)
 
 
-def tokenize(text: str, sink: DiagnosticSink) -> list:
+def tokenize(text: str, sink: DiagnosticSink, comments: bool = False) -> list:
     """Split the text after the ``!!RC1.0`` header into tokens; errors go to ``sink``.
+
+    ``comments``: keep comments as ``COMMENT`` tokens (for the formatter).
 
     Returns
     -------
@@ -53,42 +47,21 @@ def tokenize(text: str, sink: DiagnosticSink) -> list:
         else:
             sink.error(1, 1, "program must begin with the header '!!RC1.0'")
         return []
-    tokens = []
-    pos = len(HEADER)
-    n = len(text)
-    while pos < n:
-        m = _TOKEN.match(text, pos)
-        if m is None:
-            p = DiagnosticSink.position(text, pos)
-            sink.error(p.line, p.column, f"unexpected character {text[pos]!r}")
-            pos += 1
-            continue
-        kind = m.lastgroup if m.lastgroup != "suffix" else "word"
-        p = DiagnosticSink.position(text, pos)
-        if m.group("ws") or m.group("comment"):
-            pass
-        elif m.group("badcomment"):
-            sink.error(p.line, p.column, "unterminated /* comment")
-            break
-        elif m.group("num") is not None:
-            tokens.append(Token("num", m.group("num"), p.line, p.column))
-        elif m.group("word") is not None:
-            word, suffix = m.group("word"), m.group("suffix")
-            if suffix is not None and word not in REGISTER_WORDS:
-                # "a.b" where a is not a register: let the parser see word, '.', word.
-                tokens.append(Token("word", word, p.line, p.column))
-                q = DiagnosticSink.position(text, m.start("suffix"))
-                tokens.append(Token("punct", ".", q.line, q.column))
-                r = DiagnosticSink.position(text, m.start("suffix") + 1)
-                tokens.append(Token("word", suffix[1:], r.line, r.column))
-            else:
-                tokens.append(Token("word", word, p.line, p.column,
-                                    suffix[1:] if suffix else None))
-        else:
-            tokens.append(Token("punct", m.group("punct"), p.line, p.column))
-        del kind
-        pos = m.end()
     # At the end of the last line (not after the final newline), so the caret has a line.
-    end = DiagnosticSink.position(text, len(text.rstrip()))
-    tokens.append(Token("eof", "", end.line, end.column))
+    raw = TABLE.tokenize(text, sink, len(HEADER), len(text.rstrip(_WHITESPACE)), comments)
+    tokens = []
+    for t in raw:
+        dot = t.text.find(".") if t.kind == "word" else -1
+        if dot < 0:
+            tokens.append(t)
+            continue
+        word, suffix = t.text[:dot], t.text[dot + 1:]
+        at, line, col = t.offset, t.line, t.column
+        if word in REGISTER_WORDS:
+            tokens.append(Token("word", word, at, t.end, line, col, suffix))
+        else:
+            # "a.b" where a is not a register: the parser sees word, '.', word.
+            tokens.append(Token("word", word, at, at + dot, line, col))
+            tokens.append(Token("punct", ".", at + dot, at + dot + 1, line, col + dot))
+            tokens.append(Token("word", suffix, at + dot + 1, t.end, line, col + dot + 1))
     return tokens

@@ -7,7 +7,8 @@ becomes ``zero`` under the mapping with the same value; a missing ``out.a`` give
 """
 from __future__ import annotations
 
-from ..diagnostics import DiagnosticSink, ProgramError, SourcePos
+from ..diagnostics import DiagnosticSink, SourcePos
+from ..lang.cursor import Cursor
 from . import ir
 from .lexer import Token, tokenize
 
@@ -36,28 +37,14 @@ ONE_REWRITE = {
 _MAPPING_WORDS = ("expand", "half_bias", "unsigned", "unsigned_invert")
 
 
-class _Parser:
+class _Parser(Cursor):
     def __init__(self, text: str, source: str):
         self.text = text
         self.source = source
-        self.sink = DiagnosticSink(text, source)
-        self.toks = tokenize(text, self.sink)
-        self.i = 0
+        sink = DiagnosticSink(text, source)
+        super().__init__(tokenize(text, sink), sink)
 
     # -- token helpers -------------------------------------------------------------------
-    @property
-    def tok(self) -> Token:
-        return self.toks[self.i]
-
-    def advance(self) -> Token:
-        t = self.toks[self.i]
-        if t.kind != "eof":
-            self.i += 1
-        return t
-
-    def error(self, tok: Token, message: str) -> None:
-        self.sink.error(tok.line, tok.column, message)
-
     def at(self, value: str, kind: str = "punct") -> bool:
         return self.tok.kind == kind and self.tok.value == value
 
@@ -83,7 +70,7 @@ class _Parser:
     # -- grammar -------------------------------------------------------------------------
     def program(self) -> ir.Program:
         if not self.toks:
-            raise ProgramError(self.sink.diagnostics)
+            self.sink.raise_if_errors()
         consts = {}
         self.constdefs(consts, where="global")
         stages = []
@@ -104,7 +91,7 @@ class _Parser:
 
     def constdefs(self, consts: dict, where: str) -> None:
         while self.tok.kind == "word" and self.tok.value in ("const0", "const1") \
-                and self.toks[self.i + 1].kind == "punct" and self.toks[self.i + 1].value == "=":
+                and self.peek().kind == "punct" and self.peek().value == "=":
             t = self.advance()
             try:
                 if t.suffix is not None:
@@ -155,7 +142,7 @@ class _Parser:
                 self.error(t, f"expected 'rgb' or 'alpha' portion, found {t.value!r}"
                            if t.kind != "eof" else "expected 'rgb' or 'alpha' portion")
                 self.sync()
-                if self.at("}") and self.toks[self.i + 1].kind in ("eof",):
+                if self.at("}") and self.peek().kind in ("eof",):
                     break
         if self.at("}"):
             self.advance()
@@ -198,8 +185,8 @@ class _Parser:
                     written[out] = t
                 e = self.tok
                 if e.kind == "word" and e.value in ("mux", "sum") and e.suffix is None \
-                        and self.toks[self.i + 1].kind == "punct" \
-                        and self.toks[self.i + 1].value == "(":
+                        and self.peek().kind == "punct" \
+                        and self.peek().value == "(":
                     self.advance()
                     self.expect("(")
                     self.expect(")")

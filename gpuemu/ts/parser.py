@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 from ..diagnostics import DiagnosticSink, SourcePos
+from ..lang.cursor import Cursor
 from . import ir
 from .lexer import Token, tokenize
 
@@ -87,53 +88,40 @@ class _Statement:
     tok: Token
 
 
-class _Parser:
+class _Parser(Cursor):
     def __init__(self, text: str, source: str, nvparse_bugs: bool):
-        self.sink = DiagnosticSink(text, source)
+        sink = DiagnosticSink(text, source)
+        super().__init__(tokenize(text, sink), sink)
         self.text = text
         self.nvparse_bugs = nvparse_bugs
-        self.tokens = tokenize(text, self.sink)
-        self.i = 0
 
     # -- token helpers -------------------------------------------------------------------
-    def peek(self) -> Token:
-        return self.tokens[self.i]
-
-    def next(self) -> Token:
-        tok = self.tokens[self.i]
-        if tok.kind != "eof":
-            self.i += 1
-        return tok
-
-    def error(self, tok: Token, message: str) -> None:
-        self.sink.error(tok.line, tok.column, message)
-
     def expect(self, text: str) -> bool:
-        tok = self.peek()
+        tok = self.tok
         if tok.text == text and tok.kind == "punct":
-            self.next()
+            self.advance()
             return True
         shown = "end of text" if tok.kind == "eof" else repr(tok.text)
         self.error(tok, f"expected '{text}', found {shown}")
         return False
 
     def skip_to_semicolon(self) -> None:
-        while self.peek().kind != "eof" and self.peek().text != ";":
-            self.next()
-        if self.peek().text == ";":
-            self.next()
+        while self.tok.kind != "eof" and self.tok.text != ";":
+            self.advance()
+        if self.tok.text == ";":
+            self.advance()
 
     # -- grammar -------------------------------------------------------------------------
     def statements(self) -> list[_Statement]:
         out = []
-        while self.peek().kind != "eof":
+        while self.tok.kind != "eof":
             st = self.statement()
             if st is not None:
                 out.append(st)
         return out
 
     def statement(self) -> _Statement | None:
-        tok = self.next()
+        tok = self.advance()
         if tok.kind != "word":
             self.error(tok, f"expected a texture shader instruction, found {tok.text!r}")
             self.skip_to_semicolon()
@@ -146,15 +134,15 @@ class _Parser:
             self.skip_to_semicolon()
             return None
         args = []
-        if self.peek().text != ")":
+        if self.tok.text != ")":
             while True:
                 arg = self.argument()
                 if arg is None:
                     self.skip_to_semicolon()
                     return None
                 args.append(arg)
-                if self.peek().text == ",":
-                    self.next()
+                if self.tok.text == ",":
+                    self.advance()
                     continue
                 break
         if not self.expect(")"):
@@ -166,7 +154,7 @@ class _Parser:
         return _Statement(tok.text, args, tok)
 
     def argument(self) -> _Arg | None:
-        tok = self.next()
+        tok = self.advance()
         if tok.kind == "number":
             return _Arg("number", float(tok.text), False, tok)
         if tok.kind == "word":
@@ -177,7 +165,7 @@ class _Parser:
             if tok.text == "expand":
                 if not self.expect("("):
                     return None
-                inner = self.next()
+                inner = self.advance()
                 if inner.kind != "word" or inner.text not in TEX_WORDS:
                     self.error(inner, self._not_tex_message(inner, "expand() takes"))
                     return None
@@ -343,9 +331,8 @@ def parse(text: str, source: str = "<string>", *, nvparse_bugs: bool = False) ->
     p = _Parser(text, source, nvparse_bugs)
     statements = p.statements()
     if not statements and not p.sink.errors:
-        tok = p.peek()
+        tok = p.tok
         p.error(tok, "empty texture shader program: at least one statement such as 'nop();' is required")
     stages = p.lower(statements)
-    p.sink.diagnostics.sort(key=lambda d: (d.line, d.column))
-    p.sink.raise_if_errors()
+    p.sink.raise_if_errors(sort=True)
     return ir.Program(stages, nvparse_bugs, source=source, text=text)

@@ -11,16 +11,17 @@ punctuation ``[ ] . , ; + -``.
 
 Words are lexed greedily (``xyzw`` is one word; the parser splits component words into
 letters, because the grammar makes every component its own token). Everything is
-case-sensitive, as the grammar's quoted literals are.
+case-sensitive, as the grammar's quoted literals are. Line breaks are those of
+:mod:`gpuemu.lang.text`; any other character (a form feed, U+2028) is an undefined character.
 """
 from __future__ import annotations
 
-import bisect
-from dataclasses import dataclass
+from ..diagnostics import DiagnosticSink
+from ..lang.lexer import Rule, Token, TokenTable
+from ..lang.text import LineIndex
 
-from ..diagnostics import DiagnosticSink, SourcePos
-
-__all__ = ["Token", "tokenize", "LineIndex", "HEADER", "WORD", "INT", "PUNCT", "EOF"]
+__all__ = ["Token", "tokenize", "describe", "LineIndex", "HEADER", "WORD", "INT", "PUNCT", "EOF",
+           "TABLE"]
 
 HEADER = "header"
 WORD = "word"
@@ -28,72 +29,31 @@ INT = "int"
 PUNCT = "punct"
 EOF = "eof"
 
-_PUNCT = frozenset("[].,;+-")
-_HEADERS = ("!!VP1.0", "!!VP1.1", "!!VSP1.0")
-_WHITESPACE = frozenset(" \t\n\r")
+
+def _invalid(ch: str) -> str:
+    shown = ch if ch.isprintable() and ch.isascii() else f"U+{ord(ch):04X}"
+    return f"invalid character '{shown}' in program"
 
 
-@dataclass(frozen=True)
-class Token:
-    """One token.
-
-    Attributes
-    ----------
-    kind : str
-        ``HEADER``, ``WORD``, ``INT``, ``PUNCT`` or ``EOF``.
-    text : str
-        The characters of the token (empty for ``EOF``).
-    offset : int
-        0-based character offset in the program text.
-    pos : SourcePos
-        1-based line and column of the first character.
-    """
-
-    kind: str
-    text: str
-    offset: int
-    pos: SourcePos
-
-    @property
-    def end(self) -> int:
-        return self.offset + len(self.text)
-
-    def describe(self) -> str:
-        """The token as a message quotes it."""
-        return "end of program" if self.kind == EOF else f"'{self.text}'"
+TABLE = TokenTable([
+    Rule(None, r"[ \t\r\n]+"),
+    # A comment runs to a newline, a carriage return or the end of the text; any character may
+    # appear in it (the slides' listings have en dashes in comments).
+    Rule(None, r"\#[^\r\n]*", comment=True),
+    # A known header is a token by itself, even if another token follows directly.
+    Rule(HEADER, r"!!(?:VP1\.0|VP1\.1|VSP1\.0)|!![A-Za-z0-9_.]*"),
+    Rule(WORD, r"[A-Za-z_][A-Za-z0-9_]*"),
+    Rule(INT, r"[0-9]+"),
+    Rule(PUNCT, r"[\[\].,;+\-]"),
+], eof=EOF, invalid=_invalid)
 
 
-class LineIndex:
-    """Offset to (line, column) conversion that agrees with ``DiagnosticSink``'s line split.
-
-    ``DiagnosticSink`` quotes lines with ``str.splitlines``, so lines are counted the same way
-    here (``\\r\\n``, a lone ``\\r`` and ``\\n`` each end one line).
-    """
-
-    def __init__(self, text: str):
-        pieces = text.splitlines(keepends=True)
-        starts = [0]
-        for line in pieces:
-            starts.append(starts[-1] + len(line))
-        if pieces and pieces[-1].splitlines() == [pieces[-1]]:
-            starts.pop()  # the last line has no line break, so the end of the text stays on it
-        self._starts = starts
-
-    def position(self, offset: int) -> SourcePos:
-        i = bisect.bisect_right(self._starts, offset) - 1
-        i = min(i, len(self._starts) - 1)
-        return SourcePos(i + 1, offset - self._starts[i] + 1)
+def describe(tok: Token) -> str:
+    """The token as a message quotes it."""
+    return "end of program" if tok.kind == EOF else f"'{tok.text}'"
 
 
-def _is_word_start(ch: str) -> bool:
-    return ch == "_" or ("A" <= ch <= "Z") or ("a" <= ch <= "z")
-
-
-def _is_word_char(ch: str) -> bool:
-    return _is_word_start(ch) or ("0" <= ch <= "9")
-
-
-def tokenize(text: str, sink: DiagnosticSink, lines: LineIndex | None = None) -> list[Token]:
+def tokenize(text: str, sink: DiagnosticSink, comments: bool = False) -> list:
     """Split a program text into tokens.
 
     Parameters
@@ -101,58 +61,14 @@ def tokenize(text: str, sink: DiagnosticSink, lines: LineIndex | None = None) ->
     text : str
         The whole program.
     sink : DiagnosticSink
-        Receives an error for every character that cannot start a token (outside comments).
-    lines : LineIndex, optional
-        Position converter for ``text`` (built if not given).
+        The sink of ``text``: receives an error for every character that cannot start a token
+        (outside comments); its line index gives the positions.
+    comments : bool
+        Keep comments as ``COMMENT`` tokens (for the formatter).
 
     Returns
     -------
     list of Token
         Ends with one ``EOF`` token whose offset is ``len(text)``.
     """
-    lines = lines or LineIndex(text)
-    tokens: list[Token] = []
-    n = len(text)
-    i = 0
-    while i < n:
-        ch = text[i]
-        if ch in _WHITESPACE:
-            i += 1
-            continue
-        if ch == "#":
-            # A comment runs to a newline, a carriage return or the end of the text; any
-            # character may appear in it (the slides' listings have en dashes in comments).
-            while i < n and text[i] not in "\n\r":
-                i += 1
-            continue
-        start = i
-        if ch == "!" and text.startswith("!!", i):
-            known = next((h for h in _HEADERS if text.startswith(h, i)), None)
-            if known:
-                # a known header is a token by itself, even if another token follows directly
-                i += len(known)
-            else:
-                i += 2
-                while i < n and (_is_word_char(text[i]) or text[i] == "."):
-                    i += 1
-            kind = HEADER
-        elif _is_word_start(ch):
-            while i < n and _is_word_char(text[i]):
-                i += 1
-            kind = WORD
-        elif "0" <= ch <= "9":
-            while i < n and "0" <= text[i] <= "9":
-                i += 1
-            kind = INT
-        elif ch in _PUNCT:
-            i += 1
-            kind = PUNCT
-        else:
-            pos = lines.position(i)
-            shown = ch if ch.isprintable() and ch.isascii() else f"U+{ord(ch):04X}"
-            sink.error(pos.line, pos.column, f"invalid character '{shown}' in program")
-            i += 1
-            continue
-        tokens.append(Token(kind, text[start:i], start, lines.position(start)))
-    tokens.append(Token(EOF, "", n, lines.position(n)))
-    return tokens
+    return TABLE.tokenize(text, sink, comments=comments)

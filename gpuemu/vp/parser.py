@@ -13,9 +13,11 @@ from __future__ import annotations
 
 import re
 
-from ..diagnostics import DiagnosticSink, ProgramError
+from ..diagnostics import DiagnosticSink
+from ..lang.cursor import Cursor
+from ..lang.lexer import int_text, int_value
 from . import ir
-from .lexer import EOF, HEADER, INT, PUNCT, WORD, LineIndex, Token, tokenize
+from .lexer import EOF, HEADER, INT, PUNCT, WORD, Token, describe, tokenize
 
 __all__ = ["parse", "parse_instructions", "HEADERS"]
 
@@ -53,14 +55,13 @@ def _reg_text(file: str, index: int, relative: bool) -> str:
     return f"{file}[{index}]"
 
 
-class _Parser:
+class _Parser(Cursor):
     def __init__(self, text: str, source: str):
         self.text = text
         self.source = source
-        self.sink = DiagnosticSink(text, source)
-        self.lines = LineIndex(text)
-        self.toks = tokenize(text, self.sink, self.lines)
-        self.i = 0
+        sink = DiagnosticSink(text, source)
+        self.lines = sink.lines
+        super().__init__(tokenize(text, sink), sink)
         self.kind = "VP1.0"
         self.position_invariant = False
         self.instructions: list[ir.Instruction] = []
@@ -72,19 +73,6 @@ class _Parser:
         self.hpos_written = False
 
     # ------------------------------------------------------------------ tokens
-    def peek(self, k: int = 0) -> Token:
-        return self.toks[min(self.i + k, len(self.toks) - 1)]
-
-    def next(self) -> Token:
-        tok = self.peek()
-        if tok.kind != EOF:
-            self.i += 1
-        return tok
-
-    def error(self, where, message: str) -> None:
-        pos = where.pos if isinstance(where, Token) else where
-        self.sink.error(pos.line, pos.column, message)
-
     def is_punct(self, tok: Token, ch: str) -> bool:
         return tok.kind == PUNCT and tok.text == ch
 
@@ -92,52 +80,52 @@ class _Parser:
         return tok.kind == WORD and tok.text == text
 
     def expect_punct(self, ch: str, context: str) -> Token:
-        tok = self.peek()
+        tok = self.tok
         if not self.is_punct(tok, ch):
-            self.error(tok, f"expected '{ch}' {context}, found {tok.describe()}")
+            self.error(tok, f"expected '{ch}' {context}, found {describe(tok)}")
             raise _Syntax
-        return self.next()
+        return self.advance()
 
     def recover(self) -> None:
         """Skip to just after the next ``;`` (or to ``END`` / the end of the text)."""
         while True:
-            tok = self.peek()
+            tok = self.tok
             if tok.kind == EOF or self.is_word(tok, "END"):
                 return
-            self.next()
+            self.advance()
             if self.is_punct(tok, ";"):
                 return
 
     # ------------------------------------------------------------------ program
     def program(self, allow_leading_whitespace: bool) -> ir.Program:
-        head = self.peek()
+        head = self.tok
         if head.kind != HEADER:
             self.error(head, "program must begin with the header !!VP1.0, !!VP1.1 or !!VSP1.0, "
-                             f"found {head.describe()}")
+                             f"found {describe(head)}")
             self.raise_errors()
         if head.text not in HEADERS:
             self.error(head, f"unknown program header '{head.text}' "
                              "(expected !!VP1.0, !!VP1.1 or !!VSP1.0)")
             self.raise_errors()
-        self.next()
+        self.advance()
         self.kind = HEADERS[head.text]
         if head.offset != 0 and not allow_leading_whitespace:
             self.error(head, f"the header {head.text} must be the first characters of the program "
                              "(no whitespace or comment may precede it)")
 
-        while self.is_word(self.peek(), "OPTION"):
+        while self.is_word(self.tok, "OPTION"):
             self.option()
 
         end_tok = None
         while True:
-            tok = self.peek()
+            tok = self.tok
             if tok.kind == EOF:
                 # point just after the last token, not at an empty line after it
                 last = self.toks[self.i - 1] if self.i else tok
                 self.error(self.lines.position(last.end), "program does not end with END")
                 break
             if self.is_word(tok, "END"):
-                end_tok = self.next()
+                end_tok = self.advance()
                 break
             if self.is_word(tok, "OPTION"):
                 self.error(tok, "OPTION must precede the instructions")
@@ -146,9 +134,9 @@ class _Parser:
             self.statement()
 
         if end_tok is not None:
-            extra = self.peek()
+            extra = self.tok
             if extra.kind != EOF:
-                self.error(extra, f"unexpected {extra.describe()} after END")
+                self.error(extra, f"unexpected {describe(extra)} after END")
 
         self.whole_program_checks(end_tok)
         self.raise_errors()
@@ -162,34 +150,31 @@ class _Parser:
 
     def fragment(self, kind: str) -> tuple:
         self.kind = kind
-        while self.peek().kind != EOF:
-            tok = self.peek()
+        while self.tok.kind != EOF:
+            tok = self.tok
             if self.is_word(tok, "END") or tok.kind == HEADER:
-                self.error(tok, f"unexpected {tok.describe()} in an instruction sequence")
-                self.next()
+                self.error(tok, f"unexpected {describe(tok)} in an instruction sequence")
+                self.advance()
                 continue
             self.statement()
         self.raise_errors()
         return tuple(self.instructions)
 
     def raise_errors(self):
-        errors = self.sink.errors
-        if errors:
-            errors = sorted(errors, key=lambda d: (d.line, d.column))
-            raise ProgramError(errors)
+        self.sink.raise_if_errors(sort=True)
 
     def option(self, late: bool = False) -> None:
         """``OPTION name ;``. A late one (after instructions) is parsed but changes nothing."""
-        tok = self.next()  # OPTION
+        tok = self.advance()  # OPTION
         try:
             if self.kind != "VP1.1" and not late:
                 self.error(tok, f"OPTION is only available in !!VP1.1 programs, "
                                 f"not in {_KIND_HEADER[self.kind]}")
-            name = self.peek()
+            name = self.tok
             if name.kind != WORD:
-                self.error(name, f"expected an option name after OPTION, found {name.describe()}")
+                self.error(name, f"expected an option name after OPTION, found {describe(name)}")
                 raise _Syntax
-            self.next()
+            self.advance()
             if name.text != _POSITION_INVARIANT:
                 self.error(name, f"unknown option '{name.text}' "
                                  f"(the only option is {_POSITION_INVARIANT})")
@@ -208,7 +193,7 @@ class _Parser:
     def whole_program_checks(self, end_tok):
         # The spec puts the error position of whole-program rules at the end of the text
         # (PROGRAM_ERROR_POSITION_NV = len); the caret goes under END, or the end of the text.
-        where = end_tok if end_tok is not None else self.peek()
+        where = end_tok if end_tok is not None else self.tok
         if self.count == 0:
             self.error(where, "program has no instructions (the grammar requires at least one)")
             return
@@ -230,12 +215,12 @@ class _Parser:
             self.recover()
 
     def instruction(self) -> None:
-        op = self.peek()
+        op = self.tok
         if op.kind != WORD:
             self.dst_uncertain = True
-            self.error(op, f"expected an instruction, found {op.describe()}")
+            self.error(op, f"expected an instruction, found {describe(op)}")
             raise _Syntax
-        self.next()
+        self.advance()
         name = op.text
         if name not in _ALL_OPCODES:
             self.dst_uncertain = True
@@ -282,21 +267,21 @@ class _Parser:
             self.instructions.append(ir.Instruction(name, dst, tuple(srcs), op.pos))
 
     def end_of_statement(self, context: str) -> None:
-        tok = self.peek()
+        tok = self.tok
         if self.is_punct(tok, ";"):
-            self.next()
+            self.advance()
             return
         prev = self.toks[self.i - 1]
-        new_line = tok.pos.line > prev.pos.line
+        new_line = tok.line > prev.line
         starts_statement = tok.kind == WORD and (
             tok.text in _ALL_OPCODES or tok.text in ("END", "OPTION"))
         if new_line and starts_statement:
             # A ';' forgotten at the end of a line: point just after the line's last token and
             # carry on with the next line's instruction.
             self.error(self.lines.position(prev.end),
-                       f"expected ';' {context}, found {tok.describe()}")
+                       f"expected ';' {context}, found {describe(tok)}")
             return
-        self.error(tok, f"expected ';' {context}, found {tok.describe()}")
+        self.error(tok, f"expected ';' {context}, found {describe(tok)}")
         raise _Syntax
 
     def check_unique_reads(self, srcs) -> bool:
@@ -318,16 +303,17 @@ class _Parser:
 
     # ------------------------------------------------------------------ operands
     def register(self) -> _Reg:
-        tok = self.next()
+        tok = self.advance()
         if tok.kind != WORD:
-            self.error(tok, f"expected a register, found {tok.describe()}")
+            self.error(tok, f"expected a register, found {describe(tok)}")
             raise _Syntax
         t = tok.text
         m = _TEMP.match(t)
         if m:
-            index = int(m.group(1))
+            index = int_value(m.group(1))
             if index >= ir.NUM_TEMPS:
-                self.error(tok, f"'{t}' is not a temporary register (R0 to R11)")
+                self.error(tok, f"'R{int_text(m.group(1))}' is not a temporary register "
+                                "(R0 to R11)")
                 return _Reg("R", 0, tok, ok=False)
             return _Reg("R", index, tok)
         if t == "v":
@@ -348,20 +334,20 @@ class _Parser:
     def address_suffix(self, a0: Token) -> None:
         """``A0`` has been read; the address register is only ever written ``A0.x``."""
         self.expect_punct(".", "after A0 (the address register is A0.x)")
-        comp = self.peek()
+        comp = self.tok
         if not self.is_word(comp, "x"):
             self.error(comp, f"the address register is A0.x; found A0.{comp.text}")
             raise _Syntax
-        self.next()
+        self.advance()
 
     def attrib_register(self, tok: Token) -> _Reg:
         self.expect_punct("[", "after v")
-        num = self.next()
+        num = self.advance()
         reg = None
         if num.kind == INT:
-            index = int(num.text)
+            index = int_value(num.text)
             if index >= ir.NUM_ATTRIBS:
-                self.error(num, f"vertex attribute register v[{num.text}] does not exist "
+                self.error(num, f"vertex attribute register v[{int_text(num.text)}] does not exist "
                                 "(v[0] to v[15])")
                 reg = _Reg("v", 0, tok, ok=False)
             else:
@@ -375,14 +361,14 @@ class _Parser:
                 reg = _Reg("v", 0, tok, ok=False)
         else:
             self.error(num, f"expected a vertex attribute register number or name, "
-                            f"found {num.describe()}")
+                            f"found {describe(num)}")
             raise _Syntax
         self.expect_punct("]", "after the vertex attribute register")
         return reg
 
     def result_register(self, tok: Token) -> _Reg:
         self.expect_punct("[", "after o")
-        name = self.next()
+        name = self.advance()
         if name.kind == WORD and name.text in ir.OUTPUT_INDEX:
             reg = _Reg("o", ir.OUTPUT_INDEX[name.text], tok)
         elif name.kind in (WORD, INT):
@@ -390,49 +376,49 @@ class _Parser:
                              "BFC0, BFC1, FOGC, PSIZ, TEX0 to TEX7)")
             reg = _Reg("o", 1, tok, ok=False)
         else:
-            self.error(name, f"expected a vertex result register name, found {name.describe()}")
+            self.error(name, f"expected a vertex result register name, found {describe(name)}")
             raise _Syntax
         self.expect_punct("]", "after the vertex result register")
         return reg
 
     def param_register(self, tok: Token) -> _Reg:
         self.expect_punct("[", "after c")
-        first = self.next()
+        first = self.advance()
         if first.kind == INT:
-            index = int(first.text)
+            index = int_value(first.text)
             reg = _Reg("c", index, tok)
             if index >= ir.NUM_PARAMS:
-                self.error(first, f"program parameter register c[{first.text}] does not exist "
-                                  "(c[0] to c[95])")
+                self.error(first, f"program parameter register c[{int_text(first.text)}] does not "
+                                  "exist (c[0] to c[95])")
                 reg.ok = False
                 reg.index = 0
             self.expect_punct("]", "after the program parameter number")
             return reg
         if not self.is_word(first, "A0"):
             self.error(first, "expected a program parameter number (0 to 95) or A0.x, "
-                              f"found {first.describe()}")
+                              f"found {describe(first)}")
             raise _Syntax
         self.address_suffix(first)
         reg = _Reg("c", 0, tok, relative=True)
-        sign = self.peek()
+        sign = self.tok
         if sign.kind == PUNCT and sign.text in "+-":
-            self.next()
-            num = self.next()
+            self.advance()
+            num = self.advance()
             if num.kind != INT:
                 self.error(num, f"expected an offset after 'A0.x{sign.text}', "
-                                f"found {num.describe()}")
+                                f"found {describe(num)}")
                 raise _Syntax
-            k = int(num.text)
+            k = int_value(num.text)
             if self.position_invariant:
                 self.error(sign, "position-invariant vertex programs do not support relative "
                                  "addressing with an offset (only c[A0.x] is in their grammar)")
                 reg.ok = False
             elif sign.text == "+" and k > 63:
-                self.error(num, f"relative offset +{num.text} out of range "
+                self.error(num, f"relative offset +{int_text(num.text)} out of range "
                                 "(c[A0.x+0] to c[A0.x+63])")
                 reg.ok = False
             elif sign.text == "-" and k > 64:
-                self.error(num, f"relative offset -{num.text} out of range "
+                self.error(num, f"relative offset -{int_text(num.text)} out of range "
                                 "(c[A0.x-0] to c[A0.x-64])")
                 reg.ok = False
             else:
@@ -442,22 +428,22 @@ class _Parser:
 
     def components(self) -> tuple[str, Token | None]:
         """Read an optional ``.`` suffix; returns its letters and the ``.`` token."""
-        dot = self.peek()
+        dot = self.tok
         if not self.is_punct(dot, "."):
             return "", None
-        self.next()
-        tok = self.peek()
+        self.advance()
+        tok = self.tok
         if tok.kind != WORD:
-            self.error(tok, f"expected component letters after '.', found {tok.describe()}")
+            self.error(tok, f"expected component letters after '.', found {describe(tok)}")
             raise _Syntax
-        self.next()
+        self.advance()
         letters = tok.text
         # The grammar makes each component its own token, so "x y z w" is as good as "xyzw".
         while True:
-            more = self.peek()
+            more = self.tok
             if more.kind == WORD and more.text and all(ch in _COMPONENTS for ch in more.text):
                 letters += more.text
-                self.next()
+                self.advance()
             else:
                 break
         bad = [ch for ch in letters if ch not in _COMPONENTS]
@@ -476,8 +462,8 @@ class _Parser:
                 self.error(tok, "ARL must write the address register A0.x")
                 self.components()  # whatever mask it has, the register is the error
                 ok = False
-            elif self.is_punct(self.peek(), "."):
-                self.error(self.peek(), "the destination A0.x takes no write mask")
+            elif self.is_punct(self.tok, "."):
+                self.error(self.tok, "the destination A0.x takes no write mask")
                 raise _Syntax
             return ir.DstReg("A", 0, "x", tok.pos), ok
         if reg.file == "A":
@@ -520,14 +506,14 @@ class _Parser:
         return ir.DstReg(reg.file, reg.index, mask, tok.pos), ok
 
     def src_operand(self, opcode: str, scalar: bool):
-        sign = self.peek()
+        sign = self.tok
         negate = False
         ok = True
         if self.is_punct(sign, "-"):
-            self.next()
+            self.advance()
             negate = True
         elif self.is_punct(sign, "+"):
-            self.next()
+            self.advance()
             if self.kind != "VP1.1":
                 self.error(sign, f"unary '+' is only allowed in !!VP1.1 programs, "
                                  f"not in {_KIND_HEADER[self.kind]}")
