@@ -1,12 +1,14 @@
 """``gpuemu``: command line for the program languages of the emulated 2002 pipeline.
 
     gpuemu check PROGRAM...     assemble, print every diagnostic, exit 1 on errors
-    gpuemu format PROGRAM       print the program in canonical form
+    gpuemu format PROGRAM       print the program in canonical form, with its comments
     gpuemu run PROGRAM...       run on every lane of the inputs; print or write the results
     gpuemu debug PROGRAM...     step through one lane instruction by instruction
 
-Exit status: 0 success, 1 program-text errors (or failed debugger commands with --batch),
-2 bad arguments or input files. See docs/debugger.md.
+A PROGRAM is a file or the name of a shipped program (``weiler2002/cellproj.vp``); ``check``
+and ``format`` read it as ``run`` does (slide fragments, ``.vpfrag``, become one ``!!VP1.0``
+program). Exit status: 0 success, 1 program-text errors (or failed debugger commands with
+--batch), 2 bad arguments or input files. See docs/debugger.md.
 """
 from __future__ import annotations
 
@@ -19,44 +21,44 @@ import sys
 import numpy as np
 
 from .diagnostics import ProgramError
-from .loader import load_file
 
 __all__ = ["main"]
+
+
+def _load_one(name: str):
+    """The program object of one PROGRAM argument, read as ``run`` reads it."""
+    from .debugger import UsageError, load_programs
+
+    try:
+        loaded = load_programs([name])
+    except UsageError as exc:
+        return None, _fail(str(exc))
+    except ProgramError as exc:
+        print(exc, file=sys.stderr)
+        return None, 1
+    (prog,) = loaded.objects.values()
+    return prog, 0
 
 
 def _cmd_check(args) -> int:
     status = 0
     for path in args.programs:
-        try:
-            prog = load_file(path)
-        except ProgramError as exc:
-            print(exc, file=sys.stderr)
-            status = 1
-        except OSError as exc:
-            print(f"{path}: error: {exc.strerror}", file=sys.stderr)
-            status = 2
-        else:
+        prog, code = _load_one(path)
+        status = max(status, code)
+        if prog is not None:
             n = len(getattr(getattr(prog, "program", prog), "instructions", ()) or ())
-            print(f"{path}: ok ({type(prog).__name__}, {n} instructions)" if n else f"{path}: ok ({type(prog).__name__})")
+            print(f"{path}: ok ({type(prog).__name__}, {n} instructions)" if n
+                  else f"{path}: ok ({type(prog).__name__})")
     return status
 
 
 def _cmd_format(args) -> int:
-    try:
-        prog = load_file(args.program)
-    except ProgramError as exc:
-        print(exc, file=sys.stderr)
-        return 1
-    except OSError as exc:
-        print(f"{args.program}: error: {exc.strerror}", file=sys.stderr)
-        return 2
-    fmt = getattr(prog, "format", None)
-    if fmt is not None:
-        text = fmt()
-    else:
-        # Each language package exports format_program(ir_program).
-        package = importlib.import_module(type(prog).__module__.rsplit(".", 1)[0])
-        text = package.format_program(getattr(prog, "program", prog))
+    prog, code = _load_one(args.program)
+    if prog is None:
+        return code
+    # Each language package exports format_program(ir_program, comments=...).
+    package = importlib.import_module(type(prog).__module__.rsplit(".", 1)[0])
+    text = package.format_program(getattr(prog, "program", prog), comments=True)
     sys.stdout.write(text if text.endswith("\n") else text + "\n")
     return 0
 
@@ -192,10 +194,11 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="gpuemu", description=__doc__.split("\n\n")[0].split(": ", 1)[1])
     sub = p.add_subparsers(dest="command", required=True)
     c = sub.add_parser("check", help="assemble programs and report diagnostics")
-    c.add_argument("programs", nargs="+")
+    c.add_argument("programs", nargs="+", metavar="PROGRAM",
+                   help="program file(s) or shipped program names, each checked on its own")
     c.set_defaults(func=_cmd_check)
-    f = sub.add_parser("format", help="print a program in canonical form")
-    f.add_argument("program")
+    f = sub.add_parser("format", help="print a program in canonical form, with its comments")
+    f.add_argument("program", metavar="PROGRAM", help="a program file or shipped program name")
     f.set_defaults(func=_cmd_format)
     r = sub.add_parser("run", help="run a program on every lane of its inputs")
     _add_program_args(r)

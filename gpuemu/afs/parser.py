@@ -15,7 +15,7 @@ from __future__ import annotations
 
 from ..diagnostics import DiagnosticSink, SourcePos
 from ..lang.cursor import Cursor
-from ..lang.lexer import int_text, int_value
+from ..lang.literals import int_text, int_value
 from . import ir
 from .lexer import Token, tokenize
 

@@ -6,9 +6,12 @@ the same attribute, parameter and temporary lists (declared but unused bindings 
 """
 from __future__ import annotations
 
+from ..diagnostics import DiagnosticSink
+from ..lang.comments import weave
 from . import ir
+from .lexer import tokenize
 
-__all__ = ["format_program", "format_instruction"]
+__all__ = ["format_program", "format_lines", "format_instruction"]
 
 _XYZW = "xyzw"
 
@@ -55,18 +58,37 @@ def format_instruction(ins: ir.Instruction) -> str:
     return f"{op} " + ", ".join(parts)
 
 
-def format_program(program: ir.Program) -> str:
-    """The whole program text, ending with ``END`` and a newline."""
-    lines = ["!!ARBfp1.0"]
+def format_program(program: ir.Program, comments: bool = False) -> str:
+    """The whole program text, ending with ``END`` and a newline.
+
+    ``comments``: keep the comments of the text the program was parsed from
+    (``program.text``) next to the instructions they were next to (see
+    :mod:`gpuemu.lang.comments`); comments about declarations end up after the generated
+    declarations.
+    """
+    lines = format_lines(program)
+    if comments and program.text:
+        return weave(lines, tokenize(program.text, DiagnosticSink(program.text), comments=True))
+    return "\n".join(text for text, _ in lines) + "\n"
+
+
+def format_lines(program: ir.Program) -> list:
+    """The lines of the program text, each with the source line it comes from (or None).
+
+    Returns
+    -------
+    list of (str, int or None)
+    """
+    lines = [("!!ARBfp1.0", None)]
     for o in program.options:
-        lines.append(f"OPTION {o};")
+        lines.append((f"OPTION {o};", None))
     for i, a in enumerate(program.attribs):
-        lines.append(f"ATTRIB a{i} = {a};")
+        lines.append((f"ATTRIB a{i} = {a};", None))
     for i, p in enumerate(program.params):
-        lines.append(f"PARAM p{i} = {p.text()};")
+        lines.append((f"PARAM p{i} = {p.text()};", None))
     if program.num_temps:
-        lines.append("TEMP " + ", ".join(f"t{i}" for i in range(program.num_temps)) + ";")
+        lines.append(("TEMP " + ", ".join(f"t{i}" for i in range(program.num_temps)) + ";", None))
     for ins in program.instructions:
-        lines.append(format_instruction(ins) + ";")
-    lines.append("END")
-    return "\n".join(lines) + "\n"
+        lines.append((format_instruction(ins) + ";", ins.pos.line if ins.pos else None))
+    lines.append(("END", None))
+    return lines

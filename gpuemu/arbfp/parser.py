@@ -26,7 +26,7 @@ import numpy as np
 
 from ..diagnostics import DiagnosticSink, SourcePos
 from ..lang.cursor import Cursor
-from ..lang.lexer import MAX_INT_DIGITS, int_text, int_value
+from ..lang.literals import MAX_INT_DIGITS, int_text, int_value
 from . import ir
 from .lexer import Token, tokenize
 

@@ -9,13 +9,16 @@ describes its output as lines tagged with the source line they come from
 * a comment on a line of its own goes before the first output line that comes from a later
   source line (at the end when there is none), indented like that line.
 
-Output lines without a source line (an ``END``, a generated declaration) count as coming from
-the line of the output line before them, and so does a line from an earlier source line than
-the one before it (a formatter writes some statements in its own order).
+An output line without a source line (``EndPass;``, ``}``, ``END``, a declaration) takes the
+line of the next source token that is its first word, between the output lines around it with
+source lines; if there is none, the line of the output line before it. Lines are kept in
+output order (a line from an earlier source line than the one before it counts as coming from
+the same line as that one).
 """
 from __future__ import annotations
 
 import bisect
+import re
 
 from ..lang.text import LINE_BREAK
 
@@ -23,6 +26,42 @@ __all__ = ["weave", "FormattedLine"]
 
 #: One line of formatter output: its text and the 1-based source line it comes from (or None).
 FormattedLine = tuple
+
+_FIRST_WORD = re.compile(r"\s*([A-Za-z_$!][A-Za-z0-9_$.!]*|\S)")
+
+
+def _anchors(lines, code) -> list:
+    """The source line each output line counts as coming from (non-decreasing)."""
+    n = len(lines)
+    next_known = [None] * n
+    known = None
+    for k in range(n - 1, -1, -1):
+        next_known[k] = known
+        if lines[k][1] is not None:
+            known = lines[k][1]
+    code_lines = [t.line for t in code]
+    anchors = []
+    at = 0
+    ti = 0                      # first code token not used yet
+    missing: dict = {}          # word -> the limit it was not found before
+    for k, (text, line) in enumerate(lines):
+        if line is not None:
+            at = max(at, line)
+            ti = max(ti, bisect.bisect_left(code_lines, at))
+        else:
+            m = _FIRST_WORD.match(text)
+            word = m.group(1) if m else ""
+            limit = next_known[k]
+            if word and missing.get(word) != (ti, limit):
+                end = len(code) if limit is None else bisect.bisect_right(code_lines, limit)
+                j = next((j for j in range(ti, end) if code[j].text == word), None)
+                if j is None:
+                    missing[word] = (ti, limit)
+                else:
+                    at = max(at, code[j].line)
+                    ti = j + 1
+        anchors.append(at)
+    return anchors
 
 
 def weave(lines, tokens, comment_kind: str = "comment") -> str:
@@ -40,12 +79,8 @@ def weave(lines, tokens, comment_kind: str = "comment") -> str:
     str
         Newline-terminated text.
     """
-    anchors = []
-    at = 0
-    for _, line in lines:
-        if line is not None:
-            at = max(at, line)
-        anchors.append(at)
+    code = [t for t in tokens if t.kind != comment_kind and t.text]
+    anchors = _anchors(lines, code)
     texts = [text for text, _ in lines]
     before: dict = {}          # output index -> own-line comments to put before it
     after_all = []

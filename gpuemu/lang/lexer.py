@@ -17,7 +17,7 @@ from typing import Callable, NamedTuple
 
 from .text import SourcePos
 
-__all__ = ["Token", "Rule", "TokenTable", "COMMENT", "MAX_INT_DIGITS", "int_value", "int_text"]
+__all__ = ["Token", "Rule", "TokenTable", "COMMENT"]
 
 #: Kind of the comment tokens :meth:`TokenTable.tokenize` makes when asked to keep comments.
 COMMENT = "comment"
@@ -213,27 +213,3 @@ class TokenTable:
         at = n if eof_offset is None else eof_offset
         tokens.append(Token(self.eof, "", at, at, *sink.lines.line_col(at)))
         return tokens
-
-
-#: Significant digits of an integer literal converted exactly. Every integer of these languages
-#: is a register number, an index or a count checked against a limit far below 10**18.
-MAX_INT_DIGITS = 18
-
-
-def int_value(digits: str) -> int:
-    """The value of a decimal digit string; ``10**MAX_INT_DIGITS`` if it has more digits.
-
-    Python's ``int()`` refuses more than 4300 digits (and its time grows with the square of the
-    length below that); every caller only compares the value with a small limit.
-    """
-    significant = digits.lstrip("0")
-    if len(significant) > MAX_INT_DIGITS:
-        return 10 ** MAX_INT_DIGITS
-    return int(significant or "0")
-
-
-def int_text(digits: str) -> str:
-    """A digit string for a message: as written, or shortened when it is very long."""
-    if len(digits) <= 2 * MAX_INT_DIGITS:
-        return digits
-    return f"{digits[:12]}...{digits[-6:]} ({len(digits)} digits)"

@@ -6,14 +6,14 @@ TEXTURE_2D stage, ...) raises ``ValueError`` naming the unit and the state.
 """
 from __future__ import annotations
 
-import math
-
-import numpy as np
-
+from ..diagnostics import DiagnosticSink
+from ..lang.comments import weave
+from ..lang.literals import decimal_text
 from . import ir
+from .lexer import tokenize
 from .parser import CONST_EYE_GROUPS, DOT_GROUPS, SIMPLE, OFFSET, DEPENDENT
 
-__all__ = ["format_program"]
+__all__ = ["format_program", "format_lines"]
 
 _SIMPLE_NAME = {op: name for name, op in SIMPLE.items()}
 _OFFSET_NAME = {op: name for name, (op, _) in OFFSET.items()}
@@ -22,10 +22,11 @@ _COND = {"GEQUAL": "GEQUAL_TO_ZERO", "LESS": "LESS_THAN_ZERO"}
 
 
 def _num(x: float) -> str:
-    if not math.isfinite(x):
-        raise ValueError(f"{x!r} cannot be written in !!TS1.0 (no inf/nan literals)")
-    # Positional notation: the !!TS1.0 lexer has no exponent syntax.
-    return np.format_float_positional(float(x), trim="-")
+    # Positional notation: the !!TS1.0 lexer has no exponent syntax. An infinity is what an
+    # overlong literal reads as, so it is written as one.
+    if x != x:
+        raise ValueError(f"{x!r} cannot be written in !!TS1.0 (no literal reads as NaN)")
+    return decimal_text(x)
 
 
 def _check_defaults(unit: int, st: ir.Stage, keep: set) -> None:
@@ -56,36 +57,53 @@ def _group_at(stages, unit: int, nvparse_bugs: bool):
     return None
 
 
-def format_program(program: ir.Program) -> str:
+def format_program(program: ir.Program, comments: bool = False) -> str:
     """Write ``program`` as ``!!TS1.0`` text, one statement per texture unit.
+
+    ``comments``: keep the comments of the text the program was parsed from (``program.text``)
+    next to the statements they were next to (see :mod:`gpuemu.lang.comments`).
 
     Raises
     ------
     ValueError
         If some state cannot be expressed by nvparse statements.
     """
+    lines = format_lines(program)
+    if comments and program.text:
+        return weave(lines, tokenize(program.text, DiagnosticSink(program.text), comments=True))
+    return "\n".join(text for text, _ in lines) + "\n"
+
+
+def format_lines(program: ir.Program) -> list:
+    """The statements of ``program``, each with the source line it comes from (or None).
+
+    Returns
+    -------
+    list of (str, int or None)
+    """
     stages = program.stages
-    lines = ["!!TS1.0"]
+    out = [("!!TS1.0", None)]
     unit = 0
     while unit < len(stages):
         st = stages[unit]
         op = st.operation
         if op in _SIMPLE_NAME:
             _check_defaults(unit, st, set())
-            lines.append(f"{_SIMPLE_NAME[op]}();")
+            out.append(_at(st, f"{_SIMPLE_NAME[op]}();"))
         elif op == "CULL_FRAGMENT":
             _check_defaults(unit, st, {"cull_modes"})
-            lines.append("cull_fragment(" + ", ".join(_COND[m] for m in st.cull_modes) + ");")
+            out.append(_at(st, "cull_fragment(" + ", ".join(_COND[m] for m in st.cull_modes)
+                           + ");"))
         elif op in _OFFSET_NAME:
             scaled = op.endswith("_SCALE")
             _check_defaults(unit, st, {"previous_input", "offset_matrix", "offset_scale", "offset_bias"}
                             if scaled else {"previous_input", "offset_matrix"})
             vals = list(st.offset_matrix) + ([st.offset_scale, st.offset_bias] if scaled else [])
-            lines.append(f"{_OFFSET_NAME[op]}(tex{st.previous_input}, "
-                         + ", ".join(_num(v) for v in vals) + ");")
+            out.append(_at(st, f"{_OFFSET_NAME[op]}(tex{st.previous_input}, "
+                           + ", ".join(_num(v) for v in vals) + ");"))
         elif op in _DEPENDENT_NAME:
             _check_defaults(unit, st, {"previous_input"})
-            lines.append(f"{_DEPENDENT_NAME[op]}(tex{st.previous_input});")
+            out.append(_at(st, f"{_DEPENDENT_NAME[op]}(tex{st.previous_input});"))
         else:
             found = _group_at(stages, unit, program.nvparse_bugs)
             if found is None:
@@ -106,8 +124,12 @@ def format_program(program: ir.Program) -> str:
                 if name in CONST_EYE_GROUPS and k == 1:
                     eye = stages[unit + n - 1].const_eye
                     args += [_num(e) for e in eye]
-                lines.append(f"dot_product_{name}_{k}of{n}(" + ", ".join(args) + ");")
+                out.append(_at(part, f"dot_product_{name}_{k}of{n}(" + ", ".join(args) + ");"))
             unit += n
             continue
         unit += 1
-    return "\n".join(lines) + "\n"
+    return out
+
+
+def _at(stage: ir.Stage, text: str) -> tuple:
+    return text, stage.pos.line if stage.pos is not None else None

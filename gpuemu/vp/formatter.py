@@ -11,9 +11,12 @@ relative addresses are written ``c[A0.x]``, ``c[A0.x+k]`` or ``c[A0.x-k]``.
 """
 from __future__ import annotations
 
+from ..diagnostics import DiagnosticSink
+from ..lang.comments import weave
 from . import ir
+from .lexer import tokenize
 
-__all__ = ["format_program", "format_instruction", "format_src", "format_dst"]
+__all__ = ["format_program", "format_lines", "format_instruction", "format_src", "format_dst"]
 
 _HEADER = {"VP1.0": "!!VP1.0", "VP1.1": "!!VP1.1", "VSP1.0": "!!VSP1.0"}
 _COMPONENTS = "xyzw"
@@ -77,21 +80,38 @@ def format_instruction(inst: ir.Instruction, kind: str = "VP1.0") -> str:
     return f"{inst.opcode} {', '.join(operands)};"
 
 
-def format_program(program: ir.Program) -> str:
+def format_lines(program: ir.Program) -> list:
+    """The canonical lines of ``program``, each with the source line it comes from (or None).
+
+    Returns
+    -------
+    list of (str, int or None)
+    """
+    lines = [(_HEADER[program.kind], None)]
+    if program.position_invariant:
+        lines.append(("OPTION NV_position_invariant;", None))
+    lines += [(format_instruction(inst, program.kind), inst.pos.line if inst.pos else None)
+              for inst in program.instructions]
+    lines.append(("END", None))
+    return lines
+
+
+def format_program(program: ir.Program, comments: bool = False) -> str:
     """Canonical text of ``program``.
 
     Parameters
     ----------
     program : gpuemu.vp.ir.Program
+    comments : bool
+        Keep the comments of the text the program was parsed from (``program.text``), next to
+        the instructions they were next to (see :mod:`gpuemu.lang.comments`).
 
     Returns
     -------
     str
         Newline-terminated program text that parses back to an equal ``Program``.
     """
-    lines = [_HEADER[program.kind]]
-    if program.position_invariant:
-        lines.append("OPTION NV_position_invariant;")
-    lines += [format_instruction(inst, program.kind) for inst in program.instructions]
-    lines.append("END")
-    return "\n".join(lines) + "\n"
+    lines = format_lines(program)
+    if comments and program.text:
+        return weave(lines, tokenize(program.text, DiagnosticSink(program.text), comments=True))
+    return "\n".join(text for text, _ in lines) + "\n"

@@ -15,7 +15,7 @@ import re
 
 from ..diagnostics import DiagnosticSink
 from ..lang.cursor import Cursor
-from ..lang.lexer import int_text, int_value
+from ..lang.literals import int_text, int_value
 from . import ir
 from .lexer import EOF, HEADER, INT, PUNCT, WORD, Token, describe, tokenize
 
