@@ -1,7 +1,8 @@
 """Tokens of ``!!ARBfp1.0`` program text (ARB_fragment_program section 3.11.2).
 
-Whitespace is spaces, tabs, form feeds, vertical tabs, line breaks (:mod:`gpuemu.lang.text`:
-``\\r\\n``, ``\\r``, ``\\n``) and ``#`` comments (to a line break or the end of the text).
+Whitespace is what 3.11.2 lists: spaces, tabs, newlines, carriage returns (line breaks are
+``\\r\\n``, ``\\r`` and ``\\n``, :mod:`gpuemu.lang.text`) and ``#`` comments (to a line break
+or the end of the text). A form feed or vertical tab is an undefined character.
 Tokens:
 
 * ``IDENT``: letters, digits, ``_`` and ``$``, not starting with a digit (case-sensitive);
@@ -22,7 +23,7 @@ __all__ = ["Token", "tokenize", "HEADER", "TABLE"]
 HEADER = "!!ARBfp1.0"
 
 TABLE = TokenTable([
-    Rule(None, r"[ \t\f\v\r\n]+"),
+    Rule(None, r"[ \t\r\n]+"),
     Rule(None, r"\#[^\r\n]*", comment=True),
     Rule("IDENT", r"[A-Za-z_$][A-Za-z0-9_$]*"),
     Rule("TARGET", r"[123]D(?![A-Za-z0-9_$])"),

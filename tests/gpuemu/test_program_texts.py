@@ -59,13 +59,10 @@ def test_crlf_and_cr_texts_have_the_same_diagnostics_as_lf_texts(lang, brk):
 @pytest.mark.parametrize("lang", PROGRAMS)
 def test_other_separators_are_not_line_breaks(lang, ch):
     # A form feed (or U+2028, NEL, ...) where a line break was is a character of the line: an
-    # invalid character, reported on the line it is on, the caret under it -- or whitespace in
-    # ARBfp (form feed, vertical tab).
+    # invalid character (whitespace is spaces, tabs, newlines and carriage returns in every
+    # language), reported on the line it is on, the caret under it.
     lines = PROGRAMS[lang].split("\n")
     text = "\n".join(lines[:2]) + "\n" + lines[2] + ch + "\n".join(lines[3:])
-    if lang == "arbfp" and ch in "\f\v":
-        load(text)
-        return
     err = errors_of(text)
     for d in err.diagnostics:
         assert 1 <= d.column <= len(d.source_line) + 1
