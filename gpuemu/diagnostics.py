@@ -118,6 +118,10 @@ class ProgramError(ValueError):
     def __str__(self) -> str:
         return self._text()
 
+    def __reduce__(self):
+        # Rebuilt from its diagnostics (the default would pass the message text as them).
+        return type(self), (self.diagnostics, self.omitted)
+
 
 class DiagnosticSink:
     """Collects the diagnostics of one program text.

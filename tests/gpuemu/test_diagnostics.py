@@ -111,3 +111,13 @@ def test_position_counts_crlf_as_one_line_break():
     text = "ab\r\ncd\ref"
     assert str(DiagnosticSink.position(text, text.index("d"))) == "2:2"
     assert str(DiagnosticSink.position(text, text.index("f"))) == "3:2"
+
+
+def test_program_error_survives_pickling():
+    # multiprocessing sends exceptions back pickled
+    import pickle
+
+    err = ProgramError([Diagnostic(2, 3, "m", source="s", source_line="abcd")], omitted=4)
+    again = pickle.loads(pickle.dumps(err))
+    assert again.diagnostics == err.diagnostics and again.omitted == 4
+    assert str(again) == str(err)
