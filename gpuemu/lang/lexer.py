@@ -168,12 +168,12 @@ class TokenTable:
         last_line = len(starts) - 1
         line = 0
         next_start = starts[1] if last_line else n + 1
-        seen = -1           # len(tokens) when the conditional rules were last decided
+        prev = None         # the last token made (comments aside)
+        decided = False     # whether the conditional rules are decided for ``prev``
         pos = start
         while pos < n:
-            if conditional and seen != len(tokens):
-                seen = len(tokens)
-                prev = tokens[-1] if tokens else None
+            if conditional and not decided:
+                decided = True
                 active = tuple(bool(rules[i].when(prev)) for i in conditional)
                 match = regex(active, comments).match
             m = match(text, pos)
@@ -200,8 +200,10 @@ class TokenTable:
                 chars = m.group(name)
                 if rule.value is not None:
                     chars = rule.value(chars)
-                tokens.append(new(Token, (rule.kind, chars, at, end, line + 1,
-                                          at - starts[line] + 1, None)))
+                prev = new(Token, (rule.kind, chars, at, end, line + 1, at - starts[line] + 1,
+                                   None))
+                tokens.append(prev)
+                decided = False
             elif comments and rule.comment:
                 tokens.append(new(Token, (COMMENT, m.group(name), at, end, line + 1,
                                           at - starts[line] + 1, None)))

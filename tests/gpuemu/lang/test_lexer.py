@@ -82,3 +82,10 @@ def test_many_errors_on_one_line_are_counted_beyond_the_cap():
     toks, sink = lex("@" * 5000)
     assert len(sink.errors) == 100 and sink.omitted == 4900
     assert [d.column for d in sink.errors] == list(range(1, 101))
+
+
+def test_conditions_look_past_comments_when_comments_are_kept():
+    for comments in (False, True):
+        toks, _ = lex("1 # c\n.ab", comments=comments)
+        assert [(t.kind, t.text) for t in toks if t.kind != COMMENT][:-1] == [
+            ("num", "1"), ("punct", "."), ("word", "ab")]
