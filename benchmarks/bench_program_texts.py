@@ -2,8 +2,9 @@
 
 Each case assembles one text through :func:`gpuemu.loader.load` and formats the
 ``ProgramError`` as ``gpuemu check`` prints it, in a fresh process, with a time limit. The
-peak memory is the larger of the growth of the resident set and the peak that ``tracemalloc``
-sees in a second run (small peaks fit in memory the imports left behind). The cases:
+peak memory is the growth of the resident set, or, when that is below 64 MB (small peaks fit
+in memory the imports left behind), the peak that ``tracemalloc`` sees in a second run. The
+cases:
 
 * ``invalid``: one line of 10^4 characters no language accepts (``@``), in every language;
 * ``nul``: 10^5 NUL bytes after the header, in every language;
@@ -77,13 +78,16 @@ except ProgramError as exc:
     shown = str(exc)
 dt = time.perf_counter() - t0
 grown = rss("VmHWM:") - before
-import tracemalloc
-tracemalloc.start()
-try:
-    load(text)
-except ProgramError as exc:
-    str(exc)
-traced = tracemalloc.get_traced_memory()[1]
+traced = 0
+if grown < 64 * 2**20:
+    # too small for the resident set to show: trace the allocations of a second run
+    import tracemalloc
+    tracemalloc.start()
+    try:
+        load(text)
+    except ProgramError as exc:
+        str(exc)
+    traced = tracemalloc.get_traced_memory()[1]
 print(dt, max(grown, traced), shown.count(": error: "), len(shown))
 """
 
