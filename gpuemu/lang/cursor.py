@@ -22,6 +22,7 @@ class Cursor:
         self.toks = tokens
         self.i = 0
         self.sink = sink
+        self._last = len(tokens) - 1
 
     @property
     def tok(self):
@@ -30,7 +31,7 @@ class Cursor:
 
     def peek(self, k: int = 1):
         """The token ``k`` places after the current one (the end token past the end)."""
-        return self.toks[min(self.i + k, len(self.toks) - 1)]
+        return self.toks[min(self.i + k, self._last)]
 
     @property
     def previous(self):
@@ -39,14 +40,14 @@ class Cursor:
 
     @property
     def at_end(self) -> bool:
-        return self.i == len(self.toks) - 1
+        return self.i == self._last
 
     def advance(self):
         """Return the current token and move to the next (not past the end)."""
-        tok = self.toks[self.i]
-        if self.i < len(self.toks) - 1:
-            self.i += 1
-        return tok
+        i = self.i
+        if i < self._last:
+            self.i = i + 1
+        return self.toks[i]
 
     def error(self, where, message: str) -> None:
         """Report ``message`` at a token or a :class:`~gpuemu.lang.text.SourcePos`."""
