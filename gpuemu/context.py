@@ -2508,7 +2508,7 @@ class Context(ArbFragmentProgramMixin):
             if not why:
                 try:
                     self._draw_fused(st, t2, tris, prim, front, xw, yw, zw, inv_w, vattrs,
-                                     used_tex, shader, vp_mode, need_fog, cols)
+                                     used_tex, shader, vp_mode, need_fog, cols, two_side)
                     return
                 except _fused.Unsupported as exc:
                     why = str(exc)
@@ -2615,10 +2615,6 @@ class Context(ArbFragmentProgramMixin):
             return "draw observers are attached"
         if poly_batches:
             return "PolygonMode POINT / LINE"
-        if two_side:
-            return "two-sided colors"
-        if self._early_depth_applies(shader):
-            return "early depth test"
         if shader is not None and not callable(getattr(shader, "fused_stage", None)):
             return f"the fragment configuration {type(shader).__name__} has no fused_stage"
         return ""
@@ -2646,7 +2642,7 @@ class Context(ArbFragmentProgramMixin):
         return _fused.conventional_stage(used, self.fog, csum)
 
     def _draw_fused(self, st, t2, tris, prim, front, xw, yw, zw, inv_w, vattrs, used_tex,
-                    shader, vp_mode, need_fog, cols) -> None:
+                    shader, vp_mode, need_fog, cols, two_side=False) -> None:
         """Rasterize, shade and blend the (clipped, culled) triangles with one generated
         routine (:mod:`gpuemu.pipeline.fused`); same framebuffer bits as the staged path."""
         from .pipeline import fragment_ops as fo
@@ -2695,7 +2691,8 @@ class Context(ArbFragmentProgramMixin):
             stage, key, fb.format, fb.depth_bits, reads, need_z, bool(in_shader),
             bool(offset and not in_shader), stipple is not None, scissor is not None,
             (at.func,) if alpha_on else None,
-            tuple(c for c in range(4) if f"fs{c}" in ops.inputs))
+            tuple(c for c in range(4) if f"fs{c}" in ops.inputs), bool(two_side),
+            self.ops.depth.func if self._early_depth_applies(shader) else None)
         poff = self._polygon_offset(xw, yw, zw, tris) if offset else None
         vx, vy, vw, vh = self.viewport
         ts = raster.setup_triangles(xw[tris], yw[tris], self.width, self.height,
@@ -2724,7 +2721,14 @@ class Context(ArbFragmentProgramMixin):
         if not st.fragments:
             self._finish_draw(st)           # as the staged path: no fragment, no counters
             return
-        fc = fo.FragmentCounters(fragments_in=cnt["fragments"],
+        early = cnt["early_depth_killed"]
+        shaded = cnt["fragments"] - early
+        if not shaded:                      # as the staged path: every fragment failed early
+            st.killed = early
+            st.counters = {"early_depth_killed": early, "shaded": 0, "passed": 0}
+            self._finish_draw(st)
+            return
+        fc = fo.FragmentCounters(fragments_in=shaded,
                                  killed_shader=cnt["killed_shader"],
                                  killed_scissor=cnt["killed_scissor"],
                                  killed_alpha=cnt["killed_alpha"],
@@ -2736,9 +2740,9 @@ class Context(ArbFragmentProgramMixin):
             fc.color_writes = fc.passed
             fc.blended = fc.passed if (key[3] is not None or key[6] is not None) else 0
         st.counters = fc.as_dict()
-        st.counters["early_depth_killed"] = 0
-        st.counters["shaded"] = cnt["fragments"]
-        st.killed = int(fc.fragments_in - fc.passed)
+        st.counters["early_depth_killed"] = early
+        st.counters["shaded"] = shaded
+        st.killed = int(fc.fragments_in - fc.passed) + early
         st.blended = int(fc.blended)
         st.written = int(fc.color_writes)
         self._finish_draw(st)

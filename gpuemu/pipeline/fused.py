@@ -157,12 +157,15 @@ class DrawPlan:
     scissor: bool
     alpha_test: tuple | None          # (func,) or None
     encode: tuple                     # components of the fragment colour the ops read
+    two_side: bool = False            # COL0 / COL1 from BFC0 / BFC1 on back-facing triangles
+    early_depth: int | None = None    # depth func of the early test (against the buffer as
+                                      # it was before the draw), or None
 
     def key(self) -> tuple:
         return (self.stage.lane.key, self.ops_key, self.color_format, self.depth_bits,
                 tuple(sorted((k, tuple(v)) for k, v in self.reads.items())), self.need_z,
                 self.z_offset_in_shader, self.ops_offset, self.stipple, self.scissor,
-                self.alpha_test, self.encode)
+                self.alpha_test, self.encode, self.two_side, self.early_depth)
 
 
 _CMP = {gl.LESS: "<", gl.LEQUAL: "<=", gl.EQUAL: "==", gl.GEQUAL: ">=", gl.GREATER: ">",
@@ -170,7 +173,7 @@ _CMP = {gl.LESS: "<", gl.LEQUAL: "<=", gl.EQUAL: "==", gl.GEQUAL: ">=", gl.GREAT
 
 #: Counter slots of the fused kernel's ``cnt`` row: the ordered stage's five, then these.
 _COUNTERS = ("killed_depth", "depth_writes", "passed", "killed_stencil", "stencil_writes",
-             "fragments", "killed_shader", "killed_scissor", "killed_alpha")
+             "fragments", "killed_shader", "killed_scissor", "killed_alpha", "early_depth_killed")
 
 
 def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
@@ -179,15 +182,18 @@ def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
     reads = plan.reads
     fixed = ["tiles", "ptr", "tri", "ntx", "width", "height", "X", "Y", "EX", "EY", "BI",
              "AREA", "I0", "I1", "J0", "J1", "one", "half", "tris", "invw", "zw", "poff",
-             "stip", "scbox", "aref", "FRONT", "cnt"]
-    vattr = [f"V_{name}" for name in sorted(reads)]
+             "stip", "scbox", "aref", "FRONT", "edb", "cnt"]
+    back = {"COL0": "BFC0", "COL1": "BFC1"} if plan.two_side else {}
+    vattr = [f"V_{name}" for name in sorted(reads)] + \
+        [f"V_{back[name]}" for name in sorted(reads) if name in back]
     # the ordered stage's counters go to this thread's row of cnt, not to its counts array
     data = list(dict.fromkeys(list(stage.args) + [a for a in ops.args
                                                   if not a.endswith("counts")]))
     L = [f"def fused_kernel({', '.join(fixed + vattr + data)}):"]
     L += indent(stage.setup, 1)
     L += indent(ops.setup, 1)
-    L += ["    n_frag = 0", "    n_kshader = 0", "    n_kscissor = 0", "    n_kalpha = 0"]
+    L += ["    n_frag = 0", "    n_kshader = 0", "    n_kscissor = 0", "    n_kalpha = 0",
+          "    n_early = 0"]
     if plan.scissor:
         L += ["    sx0 = scbox[0]", "    sy0 = scbox[1]", "    sx1 = scbox[0] + scbox[2]",
               "    sy1 = scbox[1] + scbox[3]"]
@@ -212,6 +218,16 @@ def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
     if reads:
         T += ["iw0 = invw[t, 0]", "iw1 = invw[t, 1]", "iw2 = invw[t, 2]"]
     for name in sorted(reads):
+        if name in back:
+            # two-sided colours: the back colours on a back-facing triangle (the staged
+            # engine's per-triangle choice, the same values)
+            T.append("if FRONT[t]:")
+            T += [f"    A_{name}_{c}_{v} = np.float64(V_{name}[v{v}, {c}])"
+                  for c in reads[name] for v in range(3)]
+            T.append("else:")
+            T += [f"    A_{name}_{c}_{v} = np.float64(V_{back[name]}[v{v}, {c}])"
+                  for c in reads[name] for v in range(3)]
+            continue
         for c in reads[name]:
             for v in range(3):
                 T.append(f"A_{name}_{c}_{v} = np.float64(V_{name}[v{v}, {c}])")
@@ -251,6 +267,18 @@ def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
               "if zo < 0.0:", "    zo = 0.0", "elif zo > 1.0:", "    zo = 1.0",
               "frag_z = np.float32(zo)"]
     F += ["frag_x = ii", "frag_y = jj", "front = FRONT[t]" if "front" in stage.inputs else "pass"]
+    scale = float((1 << plan.depth_bits) - 1)
+    if plan.early_depth is not None:
+        # the staged engine's early test: against the buffer as it was before the draw
+        # (no polygon offset, no depth replacement: the ordered stage's own fz)
+        func = plan.early_depth
+        F += ["ez = np.float64(frag_z)", "if not ez > 0.0:", "    ez = 0.0",
+              "elif ez > 1.0:", "    ez = 1.0", f"efz = np.uint32(np.floor(ez * {scale!r} + 0.5))"]
+        if func == gl.NEVER:
+            F += ["n_early += 1", "continue"]
+        else:
+            F += [f"if not (efz {_CMP[func]} edb[jj * width + ii]):", "    n_early += 1",
+                  "    continue"]
     F += list(stage.body)
     if "keep" in stage.outputs:
         F += ["if not keep:", "    n_kshader += 1", "    continue"]
@@ -275,7 +303,6 @@ def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
             F += [f"if not (fs3 {_CMP[func]} aref):", "    n_kalpha += 1", "    continue"]
     zsrc = "frag_depth" if "frag_depth" in stage.outputs else "frag_z"
     if "fz" in ops.inputs:
-        scale = float((1 << plan.depth_bits) - 1)
         if plan.ops_offset:
             F += [f"zq = np.float64({zsrc}) + po"]
         else:
@@ -289,7 +316,7 @@ def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
     L += [f"    cnt[{i}] += {P}{c}"
           for i, c in enumerate(("killed", "dwrites", "passed", "skilled", "swrites"))]
     L += ["    cnt[5] += n_frag", "    cnt[6] += n_kshader", "    cnt[7] += n_kscissor",
-          "    cnt[8] += n_kalpha"]
+          "    cnt[8] += n_kalpha", "    cnt[9] += n_early"]
     return "\n".join(L) + "\n", vattr + data
 
 
@@ -341,7 +368,7 @@ def _tile_groups(ptr: np.ndarray, threads: int) -> list:
 
 def draw_triangles(plan: DrawPlan, ops: LaneCode, fb, ts, tris, inv_w, zw, vattrs: dict,
                    poff, stipple, scissor_box, alpha_ref, ops_values: dict, front,
-                   threads: int | None = None) -> dict:
+                   threads: int | None = None) -> dict:  # noqa: C901
     """Run one fused draw into ``fb``; returns the counters (:data:`_COUNTERS` names).
 
     Parameters
@@ -375,6 +402,9 @@ def draw_triangles(plan: DrawPlan, ops: LaneCode, fb, ts, tris, inv_w, zw, vattr
     values.update(ops_values)
     for name in plan.reads:
         values[f"V_{name}"] = np.ascontiguousarray(vattrs[name], np.float32)
+        if plan.two_side and name in ("COL0", "COL1"):
+            b = "BFC" + name[3]
+            values[f"V_{b}"] = np.ascontiguousarray(vattrs[b], np.float32)
     data = [values[a] for a in data_args]
     cnt = np.zeros((len(groups), len(_COUNTERS)), np.int64)
     zw_ = np.ascontiguousarray(zw, np.float32)
@@ -385,11 +415,13 @@ def draw_triangles(plan: DrawPlan, ops: LaneCode, fb, ts, tris, inv_w, zw, vattr
         alpha_ref = np.uint8(0) if plan.color_format == "rgba8" else np.float32(0)
     tris = np.ascontiguousarray(tris, np.int64)
     front = np.ascontiguousarray(front, np.bool_)
+    # the early depth test reads the buffer as it was before the draw
+    edb = fb.depth.reshape(-1).copy() if plan.early_depth is not None else np.zeros(1, np.uint32)
 
     def run(g):
         fn(groups[g], ptr, tri_list, ntx, fb.width, fb.height, ts.X, ts.Y, ts.ex, ts.ey,
            ts.bias, ts.area, ts.i0, ts.i1, ts.j0, ts.j1, ts.one, ts.half, tris, tri_invw,
-           zw_, po, stip, box, alpha_ref, front, cnt[g], *data)
+           zw_, po, stip, box, alpha_ref, front, edb, cnt[g], *data)
 
     if len(groups) == 1:
         run(0)

@@ -91,6 +91,9 @@ RECIPES = {
     "fog_exp2_flat": dict(fog=gl.EXP2, flat=True, cull=gl.FRONT),
     "float_buffer_over": dict(color="float32", blend=(gl.FUNC_ADD, gl.ONE,
                                                       gl.ONE_MINUS_SRC_ALPHA), fog=gl.EXP),
+    "two_sided_lighting": dict(lighting=True, depth=gl.LESS),
+    "early_depth": dict(early=True, depth=gl.LEQUAL, blend=(gl.FUNC_ADD, gl.SRC_ALPHA,
+                                                            gl.ONE_MINUS_SRC_ALPHA)),
 }
 
 
@@ -98,7 +101,7 @@ def _scene(engine, recipe, seed, n_tris, w, h, values):
     r = RECIPES[recipe]
     rng = np.random.default_rng(seed)
     ctx = Context(w, h, color=r.get("color", "rgba8"), depth=True, stencil=True,
-                  engine=engine, strict=True)
+                  engine=engine, strict=True, early_depth_test=r.get("early", False))
     ctx.ClearColor(*values["clear"])
     if "clear_depth" in r:
         ctx.ClearDepth(r["clear_depth"])
@@ -145,6 +148,17 @@ def _scene(engine, recipe, seed, n_tris, w, h, values):
         ctx.Enable(gl.COLOR_SUM)
     if r.get("flat"):
         ctx.ShadeModel(gl.FLAT)
+    if r.get("lighting"):
+        # two-sided lighting: back-facing triangles take the back colours (BFC0 / BFC1)
+        ctx.Enable(gl.LIGHTING)
+        ctx.Enable(gl.LIGHT0)
+        ctx.Lightfv(gl.LIGHT0, gl.POSITION, [0.3, 0.5, 1.0, 0.0])
+        ctx.Lightfv(gl.LIGHT0, gl.DIFFUSE, [0.9, 0.7, 0.5, 1.0])
+        ctx.Lightfv(gl.LIGHT0, gl.SPECULAR, [0.6, 0.6, 0.6, 1.0])
+        ctx.LightModeliv(gl.LIGHT_MODEL_TWO_SIDE, [1])
+        ctx.Materialfv(gl.BACK, gl.DIFFUSE, [0.2, 0.8, 0.3, 1.0])
+        ctx.Materialfv(gl.FRONT_AND_BACK, gl.SPECULAR, [0.5, 0.5, 0.5, 1.0])
+        ctx.Materialfv(gl.FRONT_AND_BACK, gl.SHININESS, [12.0])
     pos = rng.uniform(-1.3, 1.3, (3 * n_tris, 4)).astype(np.float32)
     pos[:, 3] = rng.uniform(0.4, 2.0, 3 * n_tris)
     pos[:, 2] = rng.uniform(-1.2, 1.2, 3 * n_tris) * pos[:, 3]
@@ -154,8 +168,10 @@ def _scene(engine, recipe, seed, n_tris, w, h, values):
     stats = []
     for k in range(0, 3 * n_tris, 3 * max(1, n_tris // 3)):      # several draws
         sl = slice(k, k + 3 * max(1, n_tris // 3))
+        nrm = {2: rng.normal(size=(pos[sl].shape[0], 3)).astype(np.float32)} \
+            if r.get("lighting") else None
         stats.append(ctx.draw(gl.TRIANGLES, pos[sl], color=col[sl], secondary_color=sec[sl],
-                              fog_coord=fogc[sl]))
+                              fog_coord=fogc[sl], attribs=nrm))
     fb = ctx.framebuffer
     return fb, stats, ctx
 
