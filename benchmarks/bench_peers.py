@@ -173,7 +173,7 @@ def worker(kind, n, size, repeats, out_path):
                       "cells": int(mesh.n_cells)}))
 
 
-def bench(n=32, size=512, repeats=3, kinds=KINDS, out=sys.stdout):
+def bench(n=32, size=512, repeats=3, kinds=KINDS, out=sys.stdout, save=None):
     try:
         import vtk  # noqa: F401
         have_vtk = True
@@ -195,6 +195,12 @@ def bench(n=32, size=512, repeats=3, kinds=KINDS, out=sys.stdout):
             row = json.loads(p.stdout.strip().splitlines()[-1])
             row["image"] = np.load(npy)
             rows[kind] = row
+    if save:
+        from gpuemu.imageio import write_image
+
+        os.makedirs(save, exist_ok=True)
+        for kind, row in rows.items():
+            write_image(os.path.join(save, f"{kind}.png"), np.clip(row["image"], 0, 1))
     ref = rows.get("reference")
     base = rows.get("vtk-pt")
     print(f"{n - 1}^3 x 5 = {next(iter(rows.values()))['cells']} cells, {size}x{size}, "
@@ -229,8 +235,9 @@ if __name__ == "__main__":
     ap.add_argument("--kinds", default=",".join(KINDS))
     ap.add_argument("--worker", default=None)
     ap.add_argument("--out", default=None)
+    ap.add_argument("--save", default=None, metavar="DIR", help="write every image as PNG")
     a = ap.parse_args()
     if a.worker:
         worker(a.worker, a.n, a.size, a.repeats, a.out)
     else:
-        bench(a.n, a.size, a.repeats, a.kinds.split(","))
+        bench(a.n, a.size, a.repeats, a.kinds.split(","), save=a.save)

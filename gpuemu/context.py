@@ -411,6 +411,8 @@ class Context(ArbFragmentProgramMixin):
 
         self.last_draw = DrawStats()
         self.totals = DrawStats()
+        self._fused_plans: dict = {}
+        self._fused_post: dict = {}
         #: Draws per engine that ran them, e.g. {"fused": 40, "numba (two-sided colors)": 2}.
         self.engine_draws: dict[str, int] = {}
         #: Set True to keep the last draw's fragments for a debugger: ``last_fragments`` is
@@ -2626,8 +2628,17 @@ class Context(ArbFragmentProgramMixin):
                 raise _fused.Unsupported(f"{type(shader).__name__}.fused_stage declined "
                                          "this state")
             if self._keeps_color_sum_and_fog(shader):
-                stage = _fused.with_color_sum_and_fog(stage, self._color_sum_applies(vp_mode)
-                                                      or vp_mode, self.fog)
+                csum = self._color_sum_applies(vp_mode) or vp_mode
+                f = self.fog
+                fkey = (id(stage), csum, f.enabled, f.mode, f.start, f.end, f.density,
+                        tuple(f.color))
+                hit = self._fused_post.get(fkey)
+                if hit is None or hit[0] is not stage:
+                    if len(self._fused_post) > 16:
+                        self._fused_post.clear()
+                    hit = self._fused_post[fkey] = (
+                        stage, _fused.with_color_sum_and_fog(stage, csum, f))
+                stage = hit[1]
             return stage
         from .pipeline.texenv import _base_name, _env_base, _usable
         used = []
@@ -2639,7 +2650,15 @@ class Context(ArbFragmentProgramMixin):
                 continue
             used.append(u)
         csum = self.color_sum or (gl.LIGHTING in self.enables and not vp_mode) or vp_mode
-        return _fused.conventional_stage(used, self.fog, csum)
+        f = self.fog
+        ckey = ("conventional", tuple(used), csum, f.enabled, f.mode, f.start, f.end,
+                f.density, tuple(f.color))
+        hit = self._fused_post.get(ckey)
+        if hit is None:
+            if len(self._fused_post) > 16:
+                self._fused_post.clear()
+            hit = self._fused_post[ckey] = (None, _fused.conventional_stage(used, f, csum))
+        return hit[1]
 
     def _draw_fused(self, st, t2, tris, prim, front, xw, yw, zw, inv_w, vattrs, used_tex,
                     shader, vp_mode, need_fog, cols, two_side=False) -> None:
@@ -2652,47 +2671,39 @@ class Context(ArbFragmentProgramMixin):
         fb = self.framebuffer
         bound = self._bound_textures()
         stage = self._fused_stage(shader, bound, vp_mode)
-        lane = stage.lane
-        for name in lane.inputs:
-            if name == "front" or name in _fused.FRAGMENT_INPUTS:
-                continue
-            if not name.startswith("a_"):
-                raise _fused.Unsupported(f"fragment stage input {name!r}")
-        reads: dict = {}
-        for name in lane.inputs:
-            if name.startswith("a_"):
-                attr, comp = name[2:].rsplit("_", 1)
-                if attr not in vattrs:
-                    raise _fused.Unsupported(f"the fragment stage reads {attr}, which this "
-                                            "draw does not interpolate")
-                reads.setdefault(attr, set()).add(int(comp))
-        reads = {k: tuple(sorted(v)) for k, v in reads.items()}
         self.ops.validate()
         key = fo.state_key(fb, self.ops)
-        ops = fo.ops_lane(key, "o_")
         depth_tested = key[1] is not None
         staged_need_z = fb.depth is not None and (self.ops.depth.enabled or shader is not None)
-        need_z = staged_need_z and ("frag_z" in lane.inputs or depth_tested)
-        offset = need_z and self.polygon_offset.fill
-        in_shader = offset and shader is not None and \
-            getattr(shader, "writes_depth", True) is not False
         at = self.ops.alpha_test
         alpha_on = at.enabled and fb.format != "float_nv"
+        sc = self.ops.scissor
+        scissor = sc.box if (sc.enabled and sc.box is not None) else None
+        stipple = self.polygon_stipple if gl.POLYGON_STIPPLE in self.enables else None
+        early = self.ops.depth.func if self._early_depth_applies(shader) else None
+        writes_depth = shader is not None and getattr(shader, "writes_depth", True) is not False
+        # what the plan (and so the routine) depends on besides the stage: looked up, not
+        # rebuilt, by draws of an unchanged state
+        pkey = (id(stage), key, fb.format, fb.depth_bits, tuple(sorted(vattrs)),
+                staged_need_z, bool(self.polygon_offset.fill), writes_depth,
+                (at.func,) if alpha_on else None, stipple is not None, scissor is not None,
+                bool(two_side), early)
+        hit = self._fused_plans.get(pkey)
+        if hit is None or hit[0] is not stage:
+            hit = (stage,) + self._fused_plan(stage, key, fb, vattrs, staged_need_z,
+                                              writes_depth, alpha_on, at, stipple, scissor,
+                                              two_side, early)
+            if len(self._fused_plans) > 64:
+                self._fused_plans.clear()
+            self._fused_plans[pkey] = hit
+        _, plan, ops = hit
+        offset = plan.z_offset_in_shader or plan.ops_offset
         aref = None
         if alpha_on:
             if fb.format == "rgba8":
                 aref = quantize_unorm8(np.float32(at.ref))
             else:
                 aref = np.float32(min(max(float(at.ref), 0.0), 1.0))
-        sc = self.ops.scissor
-        scissor = sc.box if (sc.enabled and sc.box is not None) else None
-        stipple = self.polygon_stipple if gl.POLYGON_STIPPLE in self.enables else None
-        plan = _fused.DrawPlan(
-            stage, key, fb.format, fb.depth_bits, reads, need_z, bool(in_shader),
-            bool(offset and not in_shader), stipple is not None, scissor is not None,
-            (at.func,) if alpha_on else None,
-            tuple(c for c in range(4) if f"fs{c}" in ops.inputs), bool(two_side),
-            self.ops.depth.func if self._early_depth_applies(shader) else None)
         poff = self._polygon_offset(xw, yw, zw, tris) if offset else None
         vx, vy, vw, vh = self.viewport
         ts = raster.setup_triangles(xw[tris], yw[tris], self.width, self.height,
@@ -2746,6 +2757,38 @@ class Context(ArbFragmentProgramMixin):
         st.blended = int(fc.blended)
         st.written = int(fc.color_writes)
         self._finish_draw(st)
+
+    def _fused_plan(self, stage, key, fb, vattrs, staged_need_z, writes_depth, alpha_on, at,
+                    stipple, scissor, two_side, early):
+        """(DrawPlan, ops lane) of a fused draw (see _draw_fused)."""
+        from .pipeline import fragment_ops as fo
+
+        lane = stage.lane
+        for name in lane.inputs:
+            if name == "front" or name in _fused.FRAGMENT_INPUTS:
+                continue
+            if not name.startswith("a_"):
+                raise _fused.Unsupported(f"fragment stage input {name!r}")
+        reads: dict = {}
+        for name in lane.inputs:
+            if name.startswith("a_"):
+                attr, comp = name[2:].rsplit("_", 1)
+                if attr not in vattrs:
+                    raise _fused.Unsupported(f"the fragment stage reads {attr}, which this "
+                                             "draw does not interpolate")
+                reads.setdefault(attr, set()).add(int(comp))
+        reads = {k: tuple(sorted(v)) for k, v in reads.items()}
+        ops = fo.ops_lane(key, "o_")
+        depth_tested = key[1] is not None
+        need_z = staged_need_z and ("frag_z" in lane.inputs or depth_tested)
+        offset = need_z and self.polygon_offset.fill
+        in_shader = offset and writes_depth
+        plan = _fused.DrawPlan(
+            stage, key, fb.format, fb.depth_bits, reads, need_z, bool(in_shader),
+            bool(offset and not in_shader), stipple is not None, scissor is not None,
+            (at.func,) if alpha_on else None,
+            tuple(c for c in range(4) if f"fs{c}" in ops.inputs), bool(two_side), early)
+        return plan, ops
 
     @property
     def _staged_engine(self) -> str:

@@ -75,7 +75,18 @@ class AtiFragmentStage:
     def fused_stage(self, bound):
         """The :class:`~gpuemu.pipeline.fused.FusedStage` of the program with the textures
         bound now, or None where the staged path must run it (a texture without packed
-        texels, or one whose base format has no texenv expansion)."""
+        texels, or one whose base format has no texenv expansion); built once per texture
+        state."""
+        from .fused import StageCache, texture_key
+
+        texs = self.textures(bound)
+        key, keep = texture_key(texs)
+        if key is not None:
+            key = (key, self.precision, self.cnd0, id(self.program))
+        cache = self.__dict__.setdefault("_stage_cache", StageCache())
+        return cache.get_with(key, keep, lambda: self._build_fused_stage(texs))
+
+    def _build_fused_stage(self, texs):
         from ..afs import ir
         from ..afs.compiler import TEXENV_RGBA, lane_code
         from ..afs.ops import quantize12
@@ -86,7 +97,7 @@ class AtiFragmentStage:
 
         prog = self.program
         hardware = self.precision == "hardware"
-        texs = {u: without_compare(t) for u, t in self.textures(bound).items()}
+        texs = {u: without_compare(t) for u, t in texs.items()}
         units, samplers, values = {}, {}, {}
         for p, plan in zip(prog.program.passes, prog._plan):
             for r, on in zip(p.routes, plan.routes):

@@ -99,6 +99,54 @@ class FusedStage:
     errors: dict = field(default_factory=dict)
 
 
+def texture_key(textures: dict):
+    """``(key, keep)`` identifying the textures' current state for a stage's cache: their
+    packed forms (cached by each texture until it changes) by identity; ``keep`` holds them
+    so the identities stay valid. ``(None, None)`` where one cannot be packed (incomplete)."""
+    key, keep = [], []
+    for u in sorted(textures):
+        t = textures[u]
+        try:
+            pk = t.packed()
+        except Exception:           # incomplete, or not a gpuemu texture: no caching
+            return None, None
+        key.append((u, id(pk)))
+        keep.append(pk)
+    return tuple(key), keep
+
+
+class StageCache:
+    """The last few :class:`FusedStage` objects a configuration built, by a key of what
+    they depend on (so a draw reuses the stage, its lane and its compiled kernel instead of
+    generating them again)."""
+
+    def __init__(self, size: int = 4):
+        self.size = size
+        self.entries: list = []
+
+    def get(self, key, build):
+        if key is None:
+            return build()
+        for k, keep, stage in self.entries:
+            if k == key:
+                return stage
+        stage = build()
+        self.entries.insert(0, (key, None, stage))
+        del self.entries[self.size:]
+        return stage
+
+    def get_with(self, key, keep, build):
+        if key is None:
+            return build()
+        for i, (k, kept, stage) in enumerate(self.entries):
+            if k == key:
+                return stage
+        stage = build()
+        self.entries.insert(0, (key, keep, stage))
+        del self.entries[self.size:]
+        return stage
+
+
 # ----------------------------------------------------------------------------- binning
 @jit(nogil=True)
 def _bin_count(i0, i1, j0, j1, area, ntx, shift, counts):

@@ -80,7 +80,18 @@ class NvFragmentStage:
 
     def fused_stage(self, bound):
         """The :class:`~gpuemu.pipeline.fused.FusedStage` of this configuration for the
-        textures bound now (the texture shader's consistency depends on them)."""
+        textures bound now (the texture shader's consistency depends on them); built once
+        per texture state (:class:`~gpuemu.pipeline.fused.StageCache`)."""
+        from .fused import StageCache, texture_key
+
+        texs = self.textures(bound)
+        key, keep = texture_key(texs)
+        if key is not None:
+            key = (key, self.precision, self.ts.depth_range, self.outputs)
+        cache = self.__dict__.setdefault("_stage_cache", StageCache())
+        return cache.get_with(key, keep, lambda: self._build_fused_stage(texs))
+
+    def _build_fused_stage(self, texs):
         from ..rc import ops as rc_ops
         from ..rc.compiler import _registers_read, lane_code as rc_lane
         from ..rc.program import REGISTER_INPUTS
@@ -91,7 +102,6 @@ class NvFragmentStage:
 
         from ..texture.codegen import sampler_key, texel_storage
 
-        texs = self.textures(bound)
         program = self.ts.program
         plans = build_plan(program, analyse(program, texs), self.outputs)
         values = {"ts_params": params_array(program),

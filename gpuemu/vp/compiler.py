@@ -299,8 +299,22 @@ def compile_program(program: ir.Program, consumed_outputs=(), rounding: str = "n
         ``prange`` over lanes (``numba.njit(parallel=True)``); results are identical because
         lanes are independent.
     """
-    key = (program, tuple(sorted(set(consumed_outputs))), rounding, bool(parallel))
-    return _CACHE.get(key, lambda: _build(program, key[1], rounding, parallel))
+    consumed = tuple(sorted(set(consumed_outputs)))
+    # By identity first: hashing the program (its every instruction) costs more than a
+    # small draw, and a context runs the same program object draw after draw.
+    fast = (id(program), consumed, rounding, bool(parallel))
+    hit = _BY_ID.get(fast)
+    if hit is not None and hit[0] is program:
+        return hit[1]
+    key = (program, consumed, rounding, bool(parallel))
+    kernel = _CACHE.get(key, lambda: _build(program, consumed, rounding, parallel))
+    if len(_BY_ID) > 256:
+        _BY_ID.clear()
+    _BY_ID[fast] = (program, kernel)
+    return kernel
+
+
+_BY_ID: dict = {}
 
 
 def _build(program: ir.Program, consumed: tuple, rounding: str, parallel: bool) -> CompiledKernel:
@@ -319,3 +333,4 @@ def cache_info() -> int:
 def clear_cache() -> None:
     """Forget every compiled kernel."""
     _CACHE.clear()
+    _BY_ID.clear()

@@ -122,6 +122,7 @@ def test_printed_lookup_is_the_generic_sampler():
 def test_uint8_storage_holds_the_stored_values():
     rng = np.random.default_rng(4)
     t = build(gl.TEXTURE_2D, rng, gl.RGB8)
+    t.tex_parameter(gl.TEXTURE_MIN_FILTER, gl.NEAREST)     # one level: complete
     pk = t.packed()
     u8, storage = codegen.texel_storage(pk.texels)
     assert storage == "u8" and u8.dtype == np.uint8 and u8.nbytes * 4 == pk.texels.nbytes
