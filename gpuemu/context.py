@@ -28,6 +28,8 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from . import gl
+from .api import AtiFragmentShaderCommands, FragmentStateSelection, RegisterCombinersCommands, \
+    TexEnvCommands, TextureShaderCommands
 from .arb_program_state import ArbFragmentProgramMixin
 from .errors import GLError
 from .pipeline import fused as _fused
@@ -265,7 +267,8 @@ class _ArrayState:
     pointer: np.ndarray | None = None
 
 
-class Context(ArbFragmentProgramMixin):
+class Context(RegisterCombinersCommands, TextureShaderCommands, AtiFragmentShaderCommands,
+              TexEnvCommands, FragmentStateSelection, ArbFragmentProgramMixin):
     """A GL rendering context with its own framebuffer.
 
     Parameters
@@ -419,6 +422,11 @@ class Context(ArbFragmentProgramMixin):
         self._draw_observers = _observers.ObserverList()
         self._observation = None
 
+        # ---- the fragment extensions' GL state (gpuemu.api)
+        self._init_register_combiners()
+        self._init_texture_shader()
+        self._init_ati_fragment_shader()
+
     def add_draw_observer(self, observer) -> None:
         """Report every later draw's stages to ``observer`` (its methods ``draw_begin``,
         ``rasterized``, ``shaded``, ``fragment_ops``, each optional; see
@@ -457,7 +465,8 @@ class Context(ArbFragmentProgramMixin):
                 gl.POLYGON_OFFSET_FILL, gl.POLYGON_OFFSET_LINE, gl.POLYGON_OFFSET_POINT,
                 gl.LINE_STIPPLE, gl.POINT_SMOOTH, gl.LINE_SMOOTH, gl.POLYGON_SMOOTH,
                 gl.POLYGON_STIPPLE, *_LIGHT_CAPS, *_texgen.ENABLES,
-                *FRAGMENT_CAPS, *_TEX_TARGETS}
+                *FRAGMENT_CAPS, *_TEX_TARGETS, gl.PER_STAGE_CONSTANTS_NV,
+                gl.TEXT_FRAGMENT_SHADER_ATI}
 
     def _set_cap(self, cap: int, on: bool, what: str) -> None:
         if cap not in self._caps():
@@ -2045,6 +2054,8 @@ class Context(ArbFragmentProgramMixin):
             if all(c in self.enables for c in caps):
                 if best[0] is None or len(caps) > len(best[0]):
                     best = (caps, obj)
+        if best[1] is None:
+            return self._state_fragment_configuration()    # built by the extensions' calls
         return best
 
     def _keeps_color_sum_and_fog(self, shader) -> bool:
@@ -2145,6 +2156,10 @@ class Context(ArbFragmentProgramMixin):
             return np.asarray([1.0 if self._texgen_enabled(pname) else 0.0])
         if f is None and pname in self._caps():
             return np.asarray([1.0 if pname in self.enables else 0.0])
+        if f is None:
+            v = self._extension_state_value(pname)
+            if v is not None:
+                return np.asarray(v, np.float64)
         if f is None:
             raise GLError(gl.INVALID_ENUM, f"Get: {_enum_name(pname)} is not a queryable "
                           "state of this emulator")
