@@ -1,8 +1,12 @@
-"""The texture-environment and fog queries of GL 1.4 beside the fragment extensions.
+"""The texture-environment, texture and fog queries of GL 1.4 beside the fragment extensions.
 
-``TexEnv[f|i|fv|iv]`` and ``Fog[f|i|fv|iv]`` are the context's; this mixin adds the queries:
-``GetTexEnvfv`` / ``GetTexEnviv`` (GL 1.4 6.1.3) for TEXTURE_ENV and TEXTURE_SHADER_NV,
-``GetBooleanv``, and the FOG_* values of ``GetFloatv`` / ``GetIntegerv`` (Table 6.9).
+``TexEnv[f|i|fv|iv]``, ``TexParameter*`` and ``Fog[f|i|fv|iv]`` are the context's; this mixin
+adds the queries: ``GetTexEnvfv`` / ``GetTexEnviv`` (GL 1.4 6.1.3) for TEXTURE_ENV and
+TEXTURE_SHADER_NV, ``GetTexParameterfv`` / ``iv`` (with NV_texture_shader's
+TEXTURE_BORDER_VALUES_NV), ``GetTexLevelParameterfv`` / ``iv`` (with the HI, LO, DS, DT and
+MAG sizes), ``GetBooleanv``, the FOG_* values of ``GetFloatv`` / ``GetIntegerv`` (Table 6.9)
+and NV_texture_shader's pixel-transfer scales and biases (PixelTransfer is not emulated, so
+they keep their initial values).
 
 Integer queries of floating-point state round to the nearest integer, colours map [-1, 1]
 linearly onto the integer range (GL 1.4 6.1.2).
@@ -61,6 +65,45 @@ class TexEnvCommands:
         vals = self._texenv_values(target, pname)
         return _as_int(vals, target == gl.TEXTURE_ENV and pname == gl.TEXTURE_ENV_COLOR)
 
+    _TEX_TARGETS = (gl.TEXTURE_1D, gl.TEXTURE_2D, gl.TEXTURE_3D, gl.TEXTURE_CUBE_MAP,
+                    gl.TEXTURE_RECTANGLE_NV)
+
+    def _query_texture(self, target, what: str, allowed):
+        if target not in allowed:
+            raise GLError(gl.INVALID_ENUM, f"{what}: target {enum_name(target)}")
+        tgt = gl.TEXTURE_CUBE_MAP if gl.TEXTURE_CUBE_MAP_POSITIVE_X <= target <= \
+            gl.TEXTURE_CUBE_MAP_NEGATIVE_Z else target
+        return self.bound_texture(self.active_texture, tgt)
+
+    def _tex_parameter(self, target, pname) -> list:
+        t = self._query_texture(target, "GetTexParameter", self._TEX_TARGETS)
+        v = t.get_tex_parameter(pname)
+        return list(np.ravel(v))
+
+    @gl_command
+    def GetTexParameterfv(self, target: int, pname: int) -> np.ndarray:
+        return np.asarray(self._tex_parameter(target, pname), np.float32)
+
+    @gl_command
+    def GetTexParameteriv(self, target: int, pname: int) -> np.ndarray:
+        color = pname in (gl.TEXTURE_BORDER_COLOR, gl.TEXTURE_BORDER_VALUES_NV)
+        return _as_int(self._tex_parameter(target, pname), color)
+
+    def _tex_level_parameter(self, target, level, pname) -> int:
+        faces = tuple(range(gl.TEXTURE_CUBE_MAP_POSITIVE_X, gl.TEXTURE_CUBE_MAP_NEGATIVE_Z + 1))
+        t = self._query_texture(target, "GetTexLevelParameter",
+                                (gl.TEXTURE_1D, gl.TEXTURE_2D, gl.TEXTURE_3D,
+                                 gl.TEXTURE_RECTANGLE_NV, *faces))
+        return t.get_tex_level_parameter(target, int(level), pname)
+
+    @gl_command
+    def GetTexLevelParameterfv(self, target: int, level: int, pname: int) -> np.ndarray:
+        return np.asarray([self._tex_level_parameter(target, level, pname)], np.float32)
+
+    @gl_command
+    def GetTexLevelParameteriv(self, target: int, level: int, pname: int) -> np.ndarray:
+        return np.asarray([self._tex_level_parameter(target, level, pname)], np.int64)
+
     @gl_command
     def GetBooleanv(self, pname: int) -> np.ndarray:
         """GetBooleanv(pname): the state value as booleans (non-zero is TRUE)."""
@@ -75,4 +118,17 @@ class TexEnvCommands:
                  gl.FOG_COORDINATE_SOURCE: lambda: [f.coord_source],
                  gl.FOG_DISTANCE_MODE_NV: lambda: [f.distance_mode]}
         g = table.get(pname)
-        return None if g is None else g()
+        if g is not None:
+            return g()
+        if pname in _PIXEL_SCALES:
+            return [1.0]
+        if pname in _PIXEL_BIASES:
+            return [0.0]
+        return None
+
+
+# NV_texture_shader's pixel transfer state (Table 6.TextureShaders), at its initial values
+_PIXEL_SCALES = (gl.HI_SCALE_NV, gl.LO_SCALE_NV, gl.DS_SCALE_NV, gl.DT_SCALE_NV,
+                 gl.MAGNITUDE_SCALE_NV, gl.VIBRANCE_SCALE_NV)
+_PIXEL_BIASES = (gl.HI_BIAS_NV, gl.LO_BIAS_NV, gl.DS_BIAS_NV, gl.DT_BIAS_NV,
+                 gl.MAGNITUDE_BIAS_NV, gl.VIBRANCE_BIAS_NV)
