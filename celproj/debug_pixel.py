@@ -169,24 +169,14 @@ def _fragment_program(shader, attrs: dict, lod: dict, bound):
     """A :class:`gpuemu.debugger.Session` for one fragment of the render's fragment stage."""
     from gpuemu import gl
     from gpuemu.debugger.session import Session
-    from gpuemu.debugger.sources import LoadedProgram, SourceFile
+    from gpuemu.debugger.sources import load_configuration
 
     inner = shader
-    objs = {}
-    if hasattr(inner, "ts") and hasattr(inner, "rc"):
-        objs = {"ts": inner.ts, "rc": inner.rc}
-        kind = "ts+rc"
-    elif hasattr(inner, "program") and type(inner.program).__name__ == "AtiFragmentShader":
-        objs = {"afs": inner.program}
-        kind = "afs"
-    else:
+    # a configuration built by the fragment extensions' GL calls is shown as its text form
+    loaded = load_configuration(inner)
+    if loaded is None:
         return None
-    files, line_map = [], {}
-    for key, obj in objs.items():
-        prog = obj.program
-        files.append(SourceFile(prog.source, prog.text.splitlines()))
-        line_map[key] = (lambda fi: (lambda line: (fi, line)))(len(files) - 1)
-    loaded = LoadedProgram(kind, objs, files, line_map)
+    kind, objs = loaded.kind, loaded.objects
     tc = {int(k[3:]): v[None].astype(np.float64) for k, v in attrs.items() if k.startswith("TEX")}
     cols = {int(k[3:]): v[None].astype(np.float64) for k, v in attrs.items()
             if k in ("COL0", "COL1")}
@@ -209,9 +199,16 @@ def _fragment_program(shader, attrs: dict, lod: dict, bound):
                 if t is not None:
                     textures[u] = t
                     break
-    fprm = {"constants": None, "env": None, "local": None} if kind == "afs" else {}
+    fprm = {}
+    if kind == "afs":
+        # program.env / program.local parameters of a TEXT_FRAGMENT_SHADER_ATI program
+        fprm = {"constants": None, **{k: None if getattr(inner, k, None) is None else
+                                      {i: np.asarray(v, np.float64)
+                                       for i, v in enumerate(getattr(inner, k))}
+                                      for k in ("env", "local")}}
     return Session(loaded, 1, fin=fin, fprm=fprm, textures=textures,
-                   precision=getattr(inner, "precision", "float"))
+                   precision=getattr(inner, "precision", "float"),
+                   cnd0=getattr(inner, "cnd0", "ge"))
 
 
 def _vertex_session(draw, positions, label=None):

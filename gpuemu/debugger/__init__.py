@@ -11,8 +11,9 @@ from __future__ import annotations
 
 from .monitor import ALIASES, Monitor
 from .session import Session, open_session
-from .sources import LoadedProgram, UsageError, load_programs
+from .sources import LoadedProgram, UsageError, load_configuration, load_programs
 from .trace import Change, Step, Trace, fmt_scalar, fmt_value
 
 __all__ = ["Monitor", "ALIASES", "Session", "open_session", "LoadedProgram", "UsageError",
-           "load_programs", "Trace", "Step", "Change", "fmt_value", "fmt_scalar"]
+           "load_programs", "load_configuration", "Trace", "Step", "Change", "fmt_value",
+           "fmt_scalar"]

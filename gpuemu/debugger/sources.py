@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from ..diagnostics import ProgramError
 from ..loader import language_of, load
 
-__all__ = ["SourceFile", "LoadedProgram", "load_programs", "UsageError"]
+__all__ = ["SourceFile", "LoadedProgram", "load_programs", "load_configuration", "UsageError"]
 
 
 class UsageError(ValueError):
@@ -186,6 +186,42 @@ def load_programs(names) -> LoadedProgram:
     raise UsageError("several programs make one only as slide fragments (A.vpfrag B.vpfrag ...) "
                      f"or a texture shader followed by register combiners (X.ts Y.rc); got "
                      f"{', '.join(langs)}")
+
+
+def load_configuration(config) -> LoadedProgram | None:
+    """The :class:`LoadedProgram` of a fragment configuration of the pipeline: a texture
+    shader with register combiners (``ts`` and ``rc`` attributes) or an ATI fragment shader
+    (``program`` attribute, or itself). A configuration that the extensions' GL calls built
+    has no text: it is shown as its text form (:func:`gpuemu.api.text_form`), read back so
+    that the debugger's lines are that text's. None for other configurations.
+
+    Raises
+    ------
+    UsageError
+        State that the text form cannot express.
+    """
+    from ..api import text_form
+
+    objs = {}
+    if getattr(config, "ts", None) is not None and getattr(config, "rc", None) is not None:
+        kind, objs = "ts+rc", {"ts": config.ts, "rc": config.rc}
+    elif type(getattr(config, "program", None)).__name__ == "AtiFragmentShader":
+        kind, objs = "afs", {"afs": config.program}
+    elif type(config).__name__ == "AtiFragmentShader":
+        kind, objs = "afs", {"afs": config}
+    else:
+        return None
+    files, line_map = [], {}
+    for key, obj in objs.items():
+        try:
+            obj = text_form(obj, f"<GL state: {key}>")
+        except ValueError as exc:
+            raise UsageError(f"the {key} configuration built by GL calls has no text form to "
+                             f"show: {exc}") from None
+        objs[key] = obj
+        files.append(SourceFile(obj.program.source, obj.program.text.splitlines()))
+        line_map[key] = (lambda fi: (lambda line: (fi, line)))(len(files) - 1)
+    return LoadedProgram(kind, objs, files, line_map)
 
 
 def _relocate(d, line_map, files):
