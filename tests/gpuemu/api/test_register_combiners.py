@@ -400,3 +400,51 @@ def test_call_listing_is_c():
     assert "glFinalCombinerInputNV(GL_VARIABLE_D_NV, GL_TEXTURE3_ARB, GL_UNSIGNED_IDENTITY_NV, " \
            "GL_RGB);" in [str(c) for c in calls]
     assert calls[0].python() == "ctx.CombinerParameteriNV(gl.NUM_GENERAL_COMBINERS_NV, 1)"
+
+
+def _fog_scene(engine):
+    """Texture shaders feeding the combiners, whose final combiner applies fog itself:
+    out.rgb = lerp(FOG.a, tex0, FOG.rgb), out.a = tex0.a."""
+    ctx = context(strict=True, engine=engine)
+    k = np.array([204, 102, 51, 255]) / 255.0
+    texture_2d(ctx, 0, np.broadcast_to(k, (2, 2, 4)))
+    ctx.TexEnvi(gl.TEXTURE_SHADER_NV, gl.SHADER_OPERATION_NV, gl.TEXTURE_2D)
+    ctx.FinalCombinerInputNV(gl.VARIABLE_B_NV, gl.TEXTURE0_ARB, gl.UNSIGNED_IDENTITY_NV, gl.RGB)
+    ctx.FinalCombinerInputNV(gl.VARIABLE_G_NV, gl.TEXTURE0_ARB, gl.UNSIGNED_IDENTITY_NV,
+                             gl.ALPHA)
+    ctx.Fogi(gl.FOG_MODE, gl.LINEAR)
+    ctx.Fogi(gl.FOG_COORDINATE_SOURCE, gl.FOG_COORDINATE)
+    ctx.Fogfv(gl.FOG_COLOR, [0.0, 1.0, 0.5, 1.0])
+    ctx.Enable(gl.FOG)
+    ctx.Enable(gl.TEXTURE_SHADER_NV)
+    ctx.Enable(gl.REGISTER_COMBINERS_NV)
+    quad(ctx, fog_coord=0.25)
+    return ctx, k
+
+
+@pytest.mark.parametrize("engine", ["numpy", "numba", "fused"])
+def test_texture_shader_feeds_combiners_that_read_the_fog_register(engine):
+    ctx, k = _fog_scene(engine)
+    f = 0.75                                 # LINEAR fog, c = 0.25 in [0, 1]
+    want = [f * k[0] + (1 - f) * 0.0, f * k[1] + (1 - f) * 1.0, f * k[2] + (1 - f) * 0.5, 1.0]
+    np.testing.assert_allclose(pixels(ctx)[3, 2], want, atol=2e-7)
+    # the fused engine's lane has no FOG register: the staged kernels ran
+    assert ctx.last_draw.engine == ("numpy" if engine == "numpy" else "numba")
+    assert pixels(ctx).tobytes() == pixels(_fog_scene("numpy")[0]).tobytes()
+
+
+@pytest.mark.parametrize("engine", ["numba", "fused"])
+def test_call_built_combiners_run_the_same_bits_in_every_engine(engine):
+    def scene(e):
+        ctx = context(strict=True, engine=e)
+        nvparse(ctx, "!!RC1.0\n{ rgb { spare0 = expand(col0) . expand(col1); "
+                     "scale_by_two(); } }\nout.rgb = spare0 * col0; out.a = col0.a;\n")
+        ctx.TexEnvi(gl.TEXTURE_SHADER_NV, gl.SHADER_OPERATION_NV, gl.PASS_THROUGH_NV)
+        ctx.Enable(gl.TEXTURE_SHADER_NV)
+        ctx.Enable(gl.REGISTER_COMBINERS_NV)
+        ctx.combiner_precision = "hardware"
+        quad(ctx, color=(0.9, 0.3, 0.6, 0.7), secondary=(0.2, 0.8, 0.4))
+        return ctx
+    ctx = scene(engine)
+    assert ctx.last_draw.engine == engine
+    assert pixels(ctx).tobytes() == pixels(scene("numpy")).tobytes()
