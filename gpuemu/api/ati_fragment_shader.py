@@ -556,11 +556,13 @@ class AtiFragmentShaderCommands:
                           "EndFragmentShaderATI pair")
         return DefinitionCalls(self._afs_defining)
 
-    @gl_command
     def GenFragmentShadersATI(self, range: int) -> int:
         """GenFragmentShadersATI(range): the first of ``range`` contiguous unused names
         (0 when range is 0 or on any error)."""
         try:
+            if self._in_begin:
+                raise GLError(gl.INVALID_OPERATION, "GenFragmentShadersATI is not allowed "
+                              "between Begin and End")
             self._outside_definition("GenFragmentShadersATI")
             n = int(range)
             if n == 0:

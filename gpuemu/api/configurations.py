@@ -38,6 +38,8 @@ __all__ = ["FragmentStateSelection", "CombinerStage", "TextureShaderCombinerStag
            "TextureShaderTexenvStage", "AtiShaderStage", "InvalidShaderStage", "PRECISIONS"]
 
 PRECISIONS = ("float", "hardware")
+_STATE_CAPS = (gl.TEXT_FRAGMENT_SHADER_ATI, gl.FRAGMENT_SHADER_ATI, gl.TEXTURE_SHADER_NV,
+               gl.REGISTER_COMBINERS_NV)
 
 
 def _clamp01(v):
@@ -353,6 +355,8 @@ class FragmentStateSelection:
     def _state_fragment_configuration(self):
         """(caps, configuration) for the enabled fragment extensions, or (None, None)."""
         e = self.enables
+        if not any(c in e for c in _STATE_CAPS):
+            return None, None
         self._check_precision()
         engine = self._staged_engine
         if gl.TEXT_FRAGMENT_SHADER_ATI in e:

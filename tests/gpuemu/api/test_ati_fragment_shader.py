@@ -470,3 +470,12 @@ def test_text_forms_the_calls_cannot_say_directly():
     for ctx in (a, b):
         quad(ctx, color=(0.5, 0.25, 1, 1), secondary=(0.25, 0.75, 0.5))
     assert pixels(a).tobytes() == pixels(b).tobytes()
+
+
+def test_gen_between_begin_and_end_returns_0():
+    ctx = context()
+    ctx.Begin(gl.TRIANGLES)
+    assert ctx.GenFragmentShadersATI(2) == 0
+    ctx.End()
+    assert errors(ctx) == [gl.INVALID_OPERATION]
+    assert set(ctx.fragment_shaders_ati) == {0}
