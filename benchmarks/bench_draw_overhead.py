@@ -24,7 +24,7 @@ PHASES = ("vertex", "raster", "fragment", "blend", "fetch", "total")
 _CHILD = r"""
 import hashlib, json, sys
 import numpy as np
-from celproj.render import Renderer
+from celproj import Renderer
 size, path = int(sys.argv[1]), sys.argv[2]
 r = Renderer(None)
 r.render(size=(size, size), path=path, progress=False)

@@ -22,7 +22,7 @@ PHASES = ("arrays", "setup", "sort", "vertex", "raster", "fragment", "blend", "f
 
 
 def bench_time(repeats: int = 6, size=(256, 256), path: str = "geforce3", out=sys.stdout):
-    from celproj.render import Renderer
+    from celproj.projection.renderer import Renderer
 
     r = Renderer(None)
     for fix in ("off", "on"):                # compile, build the arrays and the fix's extras
@@ -46,7 +46,7 @@ def bench_time(repeats: int = 6, size=(256, 256), path: str = "geforce3", out=sy
 
 
 def bench_error(size: int = 32, paths=("geforce3", "radeon8500", "float"), out=sys.stdout):
-    from celproj.render import Renderer
+    from celproj.projection.renderer import Renderer
     from celproj.reports.metrics import error_figures
     from celproj.reports.stability import _reference, stability_cases
 

@@ -33,16 +33,16 @@ def run(n: int = 1_000_000, size: int = 256, seed: int = 0) -> dict:
     st.blend.set_func(gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA)
     out = {}
     images = []
-    for backend in ("numba", "numpy"):
+    for engine in ("numba", "numpy"):
         fb = Framebuffer(size, size)
-        apply_fragment_ops(fb, frags.subset(slice(0, 1000)), rgba[:1000], st, backend=backend)
+        apply_fragment_ops(fb, frags.subset(slice(0, 1000)), rgba[:1000], st, engine=engine)
         fb = Framebuffer(size, size)
         t = time.perf_counter()
-        apply_fragment_ops(fb, frags, rgba, st, backend=backend)
+        apply_fragment_ops(fb, frags, rgba, st, engine=engine)
         dt = time.perf_counter() - t
-        out[backend] = n / dt
+        out[engine] = n / dt
         images.append(fb.color.tobytes())
-        print(f"{backend:6s}: {n} fragments, depth complexity ~{n / size ** 2:.0f}: "
+        print(f"{engine:6s}: {n} fragments, depth complexity ~{n / size ** 2:.0f}: "
               f"{dt:.3f} s, {n / dt / 1e6:.2f} M fragments/s")
     assert images[0] == images[1], "executors disagree"
     return out

@@ -10,9 +10,9 @@ import time
 import numpy as np
 import pytest
 
-from celproj.generators import box, hollow_box, notched_box
-from celproj.ordering import order_violations, ray_order_errors, visibility_order
-from celproj.readers import load_combustion_chamber
+from celproj.mesh.generators import box, hollow_box, notched_box
+from celproj.projection.ordering import order_violations, ray_order_errors, visibility_order
+from celproj.mesh.readers import load_combustion_chamber
 
 DIRECTION = np.array([0.3, 0.5, 0.8])
 

@@ -10,8 +10,8 @@ import time
 
 import pytest
 
-from celproj.preintegration import build_table, table_error
-from celproj.transfer import TransferFunction
+from celproj.optics.preintegration import build_table, table_error
+from celproj.optics.transfer import TransferFunction
 
 # A transfer function with a sharp, strongly absorbing feature (optical depth up to 8 per
 # unit length) next to a thin one; segments up to l_max = 1.

@@ -14,8 +14,11 @@ import time
 import numpy as np
 import pytest
 
-from celproj import generators, raycast
-from celproj.render import Renderer, default_tf, load_mesh
+from celproj.mesh import generators
+from celproj import raycast
+from celproj.projection.renderer import Renderer
+from celproj.optics.transfer import default_tf
+from celproj.mesh.load import load_mesh
 
 MESHES = {
     "box8": lambda: generators.box(8),

@@ -15,11 +15,11 @@ import numba
 import numpy as np
 import pytest
 
-from celproj.camera import Camera
-from celproj.generators import default_scene
-from celproj.optical import Isosurface
+from celproj.projection.camera import Camera
+from celproj.mesh.generators import default_scene
+from celproj.optics.optical import Isosurface
 from celproj.reference import render_reference
-from celproj.transfer import preset
+from celproj.optics.transfer import preset
 
 
 def run(sizes=(256, 512), repeats=2):

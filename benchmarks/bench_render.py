@@ -16,7 +16,7 @@ PHASES = ("setup", "sort", "vertex", "raster", "fragment", "blend", "fetch", "to
 
 
 def bench(sizes=(512, 800), paths=("geforce3", "radeon8500", "float"), out=sys.stdout):
-    from celproj.render import Renderer
+    from celproj.projection.renderer import Renderer
 
     t0 = time.perf_counter()
     r = Renderer(None)

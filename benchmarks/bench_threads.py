@@ -18,9 +18,9 @@ PHASES = ("vertex", "raster", "fragment", "blend", "fetch", "total")
 
 
 def bench(size: int = 512, repeats: int = 3, out=sys.stdout) -> dict:
-    from celproj.render import Renderer
+    from celproj.projection.renderer import Renderer
 
-    from gpuemu._kernel_cache import thread_count
+    from gpuemu.runtime import thread_count
 
     saved = os.environ.get("GPUEMU_THREADS")
     os.environ.pop("GPUEMU_THREADS", None)

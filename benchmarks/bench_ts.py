@@ -11,7 +11,7 @@ import pytest
 
 from gpuemu import gl, programs, ts
 from gpuemu.texture import kernels
-from gpuemu.ts.mintex import make_min_texture
+from celproj.projection.mintex import make_min_texture
 
 N = 400_000
 

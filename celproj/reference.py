@@ -25,15 +25,21 @@ import time
 import weakref
 
 import numba
-from gpuemu._kernel_cache import jit
+from gpuemu.runtime import jit
 import numpy as np
 from numba import prange
 
-from .camera import Camera
-from .mesh import TetMesh
-from .optical import (AbsorptionOnly, DepthCue, EmissionAbsorption, EmissionOnly, Isosurface,
-                      MaximumIntensity, OpticalModel, get_model)
-from .transfer import TransferFunction
+from .projection.camera import Camera
+from .mesh.tetmesh import TetMesh
+from .optics.optical import (AbsorptionOnly,
+                             DepthCue,
+                             EmissionAbsorption,
+                             EmissionOnly,
+                             Isosurface,
+                             MaximumIntensity,
+                             OpticalModel,
+                             get_model)
+from .optics.transfer import TransferFunction
 
 __all__ = ["render_reference", "ReferenceSetup", "prepare_mesh", "pixel_rays", "quadrature_levels",
            "gauss_error_constant", "MODEL_CODES"]

@@ -3185,7 +3185,7 @@ class Context(ArbFragmentProgramMixin):
             obs.shaded(frags, rgba, keep, shader, bound)
             obs.fragment_ops(self.framebuffer, frags, rgba, self.ops, keep, depth_offset)
         cnt = apply_fragment_ops(self.framebuffer, frags, np.asarray(rgba, np.float32),
-                                 self.ops, keep=keep, backend=self._staged_engine,
+                                 self.ops, keep=keep, engine=self._staged_engine,
                                  depth_offset=depth_offset)
         sec["ops"] = time.perf_counter() - t5
         st.counters = cnt.as_dict()

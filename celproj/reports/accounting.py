@@ -85,7 +85,7 @@ def forced_savings(renderer, render_kwargs: dict, parts, *, repeats: int = 3,
         ``part -> (seconds saved (float, may be slightly negative), median seconds without,
         median seconds forced)``.
     """
-    from ..paths import clear_table_cache
+    from ..projection.paths import clear_table_cache
 
     kw = {k: v for k, v in render_kwargs.items() if k != "force"}
     kw.setdefault("progress", False)
@@ -137,7 +137,7 @@ def time_saved(left_out, mesh, camera, tf=None, *, table_size: int = 64, repeats
         ``"forced-cold"``, ``"isolated"`` or ``"not measured"``), ``how``; forced entries add
         ``base_seconds`` and ``forced_seconds`` (the two medians).
     """
-    from ..render import FORCEABLE, left_out_part
+    from ..projection.options import FORCEABLE, left_out_part
 
     forced = {}
     if renderer is not None and render_kwargs is not None:
@@ -168,7 +168,7 @@ def time_saved(left_out, mesh, camera, tf=None, *, table_size: int = 64, repeats
             if key != "sort":
                 continue
         if "visibility sort" in low:
-            from ..ordering import visibility_order
+            from ..projection.ordering import visibility_order
 
             direction = -camera.towards_viewer()
             mesh.connectivity()                 # the renderer keeps it; not part of a sort
@@ -179,7 +179,7 @@ def time_saved(left_out, mesh, camera, tf=None, *, table_size: int = 64, repeats
                                f"{repeats}" + (" (not added: the forced figure counts)"
                                                if key in forced else "")})
         elif "pre-integration table" in low and tf is not None:
-            from ..preintegration import build_table
+            from ..optics.preintegration import build_table
 
             n = int(table_size)
             l_max = float(mesh.max_edge_length())

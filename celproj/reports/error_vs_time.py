@@ -184,9 +184,9 @@ def load_scene(mesh):
     """The sweep's mesh: a TetMesh, a file, ``"chamber"`` (the default scene, 215,040 cells) or
     ``"box:N"`` (:func:`celproj.generators.box` of ``N``; the short sweep's default is
     ``box:8``, 2,560 cells)."""
-    from ..generators import box
-    from ..mesh import TetMesh
-    from ..render import load_mesh
+    from ..mesh.generators import box
+    from ..mesh.tetmesh import TetMesh
+    from ..mesh.load import load_mesh
 
     if isinstance(mesh, TetMesh):
         return mesh
@@ -196,7 +196,7 @@ def load_scene(mesh):
         try:
             n = int(mesh[4:])
         except ValueError:
-            from ..render import RenderError
+            from ..errors import RenderError
             raise RenderError(f"box:N wants an integer N, got {mesh!r}") from None
         return box(n)
     return load_mesh(mesh)
@@ -243,7 +243,7 @@ def _render_emulated(renderer, s: Setting, camera, tf, repeats):
 def _render_raycast(mesh, group, camera, tf, repeats, encoded):
     """All settings of one ray-caster group (same size and table): images after the requested
     pass counts from one frame (``on_pass``), the complete frame, and each time limit."""
-    from ..raycast import render_raycast
+    from ..raycast.caster import render_raycast
 
     ks = sorted({s.passes for s in group if s.passes is not None})
     tbl = group[0].table_size
@@ -322,8 +322,9 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
     list of dict
         One row per setting (the keys of :data:`CSV_COLUMNS`).
     """
-    from ..camera import Camera
-    from ..render import Renderer, default_tf
+    from ..projection.camera import Camera
+    from ..projection.renderer import Renderer
+    from ..optics.transfer import default_tf
     from .accounting import describe, time_saved, total_saved
 
     m = load_scene(mesh)
@@ -371,7 +372,7 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
                 f"({time.perf_counter() - t0:.1f} s with repeats)")
     for (size, _tbl), group in ray_groups.items():
         if encoded is None:
-            from ..raycast import encode_mesh
+            from ..raycast.maps import encode_mesh
             encoded = encode_mesh(m)
         outputs.update(_render_raycast(m, group, camera_for(size), tf, repeats, encoded))
         if log:

@@ -135,7 +135,7 @@ class StabilityCase:
 
 # ------------------------------------------------------------------------------ scenes
 def _tf(domain=(0.0, 1.0), extinction=None, diag=1.7320508075688772):
-    from ..transfer import preset
+    from ..optics.transfer import preset
 
     tau = 8.0 / diag if extinction is None else extinction
     return preset("cool to warm", domain, extinction=tau, ramp=True)
@@ -147,7 +147,7 @@ def _axis_camera(size: int, lo=(0.0, 0.0, 0.0), span: float = 1.0, px_per_unit=N
     exactly parallel to the rays. With ``px_per_unit`` a power of two, the box's grid
     vertices at multiples of ``span/4`` fall exactly on pixel centres (binary-exact window
     coordinates): the box spans ``px_per_unit * span`` pixels starting at pixel centre 4.5."""
-    from ..camera import Camera, ortho
+    from ..projection.camera import Camera, ortho
 
     lo = np.asarray(lo, np.float64)
     p = span * 32.0 / size if px_per_unit is None else 1.0 / px_per_unit
@@ -160,7 +160,7 @@ def _axis_camera(size: int, lo=(0.0, 0.0, 0.0), span: float = 1.0, px_per_unit=N
 
 
 def _orbit(mesh, size, view=(30.0, 20.0), zoom=1.0):
-    from ..camera import Camera
+    from ..projection.camera import Camera
 
     return Camera.orbit(mesh.bounds, size, size, *view, zoom)
 
@@ -171,8 +171,8 @@ def _split_tet(kind: str, eps: float):
     an edge (``"sliver"``: near the midpoint of AB; PABC and PABD are slivers) or from a
     vertex (``"needle"``: near A along the edge AD direction ... see below). The tetrahedron
     is split at P into four cells (a conforming mesh whose hull is the tetrahedron)."""
-    from ..generators import orient_positive
-    from ..mesh import TetMesh
+    from ..mesh.structured import orient_positive
+    from ..mesh.tetmesh import TetMesh
 
     A, B, C, D = (np.array(v, np.float64) for v in
                   ((0.0, 0.0, 0.0), (1.0, 0.0, 0.0), (0.5, 0.8660254037844386, 0.0),
@@ -202,8 +202,8 @@ def _split_tet(kind: str, eps: float):
 def _rotated_box(angle: float, n: int = 4):
     """box(n) rotated about the x axis by ``angle`` (radians) about its centre: the faces whose
     normal was +-y get ``n_z = -+sin(angle)``, close to 0 and of both signs."""
-    from ..generators import box
-    from ..mesh import TetMesh
+    from ..mesh.generators import box
+    from ..mesh.tetmesh import TetMesh
 
     m = box(n)
     c, s = math.cos(angle), math.sin(angle)
@@ -213,7 +213,7 @@ def _rotated_box(angle: float, n: int = 4):
 
 
 def _with(mesh, *, points=None, scalars=None, name=None):
-    from ..mesh import TetMesh
+    from ..mesh.tetmesh import TetMesh
 
     return TetMesh(mesh.points if points is None else points, mesh.cells,
                    mesh.scalars if scalars is None else scalars, {}, mesh.scalar_name,
@@ -234,8 +234,8 @@ def stability_cases(size: int = 32, names=None) -> list[StabilityCase]:
     -------
     list of StabilityCase
     """
-    from ..generators import box, hollow_box, notched_box
-    from ..transfer import TransferFunction
+    from ..mesh.generators import box, hollow_box, notched_box
+    from ..optics.transfer import TransferFunction
 
     want = None if names is None else set(names)
     out = []
@@ -421,7 +421,7 @@ def run_case(case: StabilityCase, paths=EMULATED_PATHS, *, reference_tol: float 
         (dict or None), ``seconds`` (path -> render time), ``renderer`` (the
         :class:`~celproj.render.Renderer` of the case's mesh).
     """
-    from ..render import Renderer
+    from ..projection.renderer import Renderer
 
     t0 = time.perf_counter()
     ref, rstats = _reference(case, reference_tol)
@@ -435,7 +435,7 @@ def run_case(case: StabilityCase, paths=EMULATED_PATHS, *, reference_tol: float 
         if p == "raycast":
             # The multi-pass ray caster (celproj.raycast; emission-absorption only): reported,
             # checked for finite and bounded; no error bound is claimed for it yet.
-            from ..raycast import render_raycast
+            from ..raycast.caster import render_raycast
             res = render_raycast(case.mesh, camera=case.camera, tf=case.tf,
                                  max_passes=RAYCAST_MAX_PASSES)
         else:

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._kernel_cache import jit, jit_generated
+from ..runtime import jit, jit_generated
 from . import ir, ops
 
 __all__ = ["generate_pass_source", "compile_pass", "run_pass_compiled", "cache_info"]

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..runtime.quantizers import quantize12, quantize12_scalar
+
 __all__ = [
     "F0", "F1", "arg_comp", "arg_bias", "arg_2x", "arg_neg", "op_mov", "op_add", "op_sub",
     "op_mul", "op_mad", "op_lerp", "op_cnd", "op_cnd0_ge", "op_cnd0_gt", "op_dot2add",
@@ -118,18 +120,3 @@ def saturate(x):
 
 def range_clamp(x):
     return np.minimum(np.maximum(x, FMR), RANGE)
-
-
-def quantize12(x):
-    """Hardware precision (our documented assumption for the R200): 16-bit signed fixed point
-    with 12 fraction bits, k/4096 with k in [-32768, 32767], round half up. Exact in float64.
-    """
-    k = np.floor(np.asarray(x, np.float64) * 4096.0 + 0.5)
-    k = np.minimum(np.maximum(k, -32768.0), 32767.0)
-    return (k / 4096.0).astype(np.float32)
-
-
-def quantize12_scalar(x):
-    k = np.floor(np.float64(x) * 4096.0 + 0.5)
-    k = np.minimum(np.maximum(k, -32768.0), 32767.0)
-    return np.float32(k / 4096.0)

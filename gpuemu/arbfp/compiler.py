@@ -61,7 +61,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from .._kernel_cache import KernelCache, jit_generated
+from ..runtime import KernelCache, jit_generated
 from ..texture import kernels as texkernels
 from . import ir, semantics
 from .interpreter import source_components

@@ -15,7 +15,8 @@ File formats (see docs/debugger.md):
   ``c0`` .. ``c7`` (ATI fragment shader), ``env[i]``, ``local[i]`` (ATI fragment shader,
   ARB fragment program), each (4,).
 * Textures: ``--texture UNIT=SPEC`` where SPEC is ``min[:SIZE[:nearest]]`` (the slides'
-  minimum texture, :func:`gpuemu.ts.mintex.make_min_texture`) or ``FILE.npz``, and arrays
+  minimum texture: a named texture, :func:`named_texture`, that celproj provides as
+  :func:`celproj.projection.mintex.make_min_texture`) or ``FILE.npz``, and arrays
   ``texture0`` .. in an inputs ``.npz``. Texel arrays are (W, C) 1D, (H, W, C) 2D (row 0 at
   the bottom, as TexImage2D takes them) or (D, H, W, C) 3D, C = 1..4 components as floats in
   [0, 1]. Settings come from a JSON sidecar (``FILE.json`` next to ``FILE.npz``; for an
@@ -430,11 +431,39 @@ def make_texture(where: str, texels, settings: dict | None = None):
 TEXTURE_UNITS = {"ts": 4, "rc": 4, "ts+rc": 4, "afs": 6, "arbfp": 16}
 
 
+#: Entry-point group of the named textures of ``--texture UNIT=NAME[:SIZE[:FILTER]]``: each
+#: entry is ``make(size, filter) -> Texture``. The application that owns a texture provides it
+#: (celproj: ``min``, the minimum texture of Weiler et al.), so gpuemu imports no application.
+TEXTURE_ENTRY_POINTS = "gpuemu.debugger.textures"
+_NAMED_TEXTURES: dict = {}
+
+
+def register_texture(name: str, make) -> None:
+    """Make ``--texture UNIT=NAME`` build ``make(size, filter)`` (a complete Texture)."""
+    _NAMED_TEXTURES[name] = make
+
+
+def named_texture(name: str, where: str = "--texture"):
+    """The builder registered as ``name`` (:func:`register_texture`, or an entry point of
+    :data:`TEXTURE_ENTRY_POINTS`)."""
+    make = _NAMED_TEXTURES.get(name)
+    if make is None:
+        from importlib.metadata import entry_points
+        for ep in entry_points(group=TEXTURE_ENTRY_POINTS):
+            if ep.name == name:
+                make = _NAMED_TEXTURES[name] = ep.load()
+                break
+    if make is None:
+        raise UsageError(f"{where}: no texture named {name!r} is installed (the minimum texture "
+                         f"'min' comes with celproj: install this project with pip, which "
+                         f"registers it as the entry point {TEXTURE_ENTRY_POINTS!r})")
+    return make
+
+
 def load_texture_spec(spec: str, units: int = 16, what_units: str = "texture units"):
     """``UNIT=SPEC`` of ``--texture`` -> (unit, Texture); ``units`` is how many the program
     has (``what_units`` names them in the error)."""
     from .. import gl
-    from ..ts.mintex import make_min_texture
 
     unit, eq, what = spec.partition("=")
     if not eq or not unit.strip().isdigit():
@@ -454,7 +483,8 @@ def load_texture_spec(spec: str, units: int = 16, what_units: str = "texture uni
         filt = parts[2].lower() if len(parts) > 2 else "linear"
         if filt not in ("linear", "nearest") or len(parts) > 3:
             raise UsageError(f"--texture {spec!r}: expected min[:SIZE[:linear|nearest]]")
-        return u, make_min_texture(size, gl.LINEAR if filt == "linear" else gl.NEAREST)
+        make = named_texture("min", f"--texture {spec!r}")
+        return u, make(size, gl.LINEAR if filt == "linear" else gl.NEAREST)
     arrays = read_arrays(what)
     if what.lower().endswith(".json"):
         raise UsageError(f"--texture {spec!r}: texels come in a .npz file")

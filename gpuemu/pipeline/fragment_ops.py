@@ -8,10 +8,10 @@ Fragments arrive in primitive submission order (:class:`~gpuemu.pipeline.fragmen
 and several may land on one pixel; the depth test and blending of each one see the result of
 all earlier ones, exactly as a sequential GL implementation. Two executors do this:
 
-* ``backend="numpy"``: layered vectorisation. Each fragment gets its rank among the earlier
+* ``engine="numpy"``: layered vectorisation. Each fragment gets its rank among the earlier
   fragments of its pixel; layer r holds the r-th fragment of every pixel, so inside a layer no
   pixel repeats and the depth test and blend are one vectorised step. Layers run in rank order.
-* ``backend="numba"``: one loop in fragment order, generated as straight-line Python source for
+* ``engine="numba"``: one loop in fragment order, generated as straight-line Python source for
   the state key (depth function, depth write, blend equation and factors, color mask, formats,
   stencil function and actions, logic op), ``numba.njit``-ed with ``fastmath=False`` and
   cached in memory by that key; the blend constant color and the stencil reference and masks
@@ -34,17 +34,19 @@ import re
 import numpy as np
 
 from .. import gl
-from .._kernel_cache import jit, jit_generated
-from . import observers as _obs
+from .._deprecation import renamed as _renamed
+from ..runtime import jit, jit_generated
+from . import outcomes as _obs
 from .fragments import Fragments
 from .lanes import LaneCode, indent
 from .framebuffer import UNORM8_TO_FLOAT, Framebuffer, quantize_unorm8
 from .state import FragmentOpsState
 
 __all__ = ["FragmentCounters", "apply_fragment_ops", "state_key", "kernel_cache_size",
-           "BACKENDS", "LOGIC_OP_SOURCE", "STENCIL_OP_SOURCE"]
+           "ENGINES", "LOGIC_OP_SOURCE", "STENCIL_OP_SOURCE"]
 
-BACKENDS = ("numpy", "numba")
+#: The executors of the order-dependent stage (``engine=``).
+ENGINES = ("numpy", "numba")
 
 _ONE = np.float32(1.0)
 _ZERO = np.float32(0.0)
@@ -511,7 +513,7 @@ def _get_kernel(key):
         return k
     src = _kernel_source(key)
     ns = ops_lane(key).env
-    # the disk cache keys the kernel by its source and these globals (gpuemu._kernel_cache)
+    # the disk cache keys the kernel by its source and these globals (gpuemu.runtime)
     k = jit_generated(src, "ordered_kernel", ns, "fragops", f"<fragment_ops kernel {key!r}>",
                       fastmath=False, nogil=True)
     k.source = src  # kept for inspection / debugging
@@ -529,9 +531,10 @@ def _ordered_numba(key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp):
 # ---------------------------------------------------------------------------- entry point
 def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
                        state: FragmentOpsState, keep: np.ndarray | None = None,
-                       backend: str = "numba",
+                       engine: str = "numba",
                        depth_offset: np.ndarray | None = None,
-                       outcome: np.ndarray | None = None) -> FragmentCounters:
+                       outcome: np.ndarray | None = None, *,
+                       backend: str | None = None) -> FragmentCounters:
     """Run the per-fragment operations on one batch and update ``fb`` in place.
 
     Parameters
@@ -545,7 +548,7 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
     state : FragmentOpsState
     keep : bool (N,), optional
         False for fragments already discarded by fragment shading.
-    backend : {"numba", "numpy"}
+    engine : {"numba", "numpy"}
         Executor of the order-dependent stage; results are bit-identical.
     depth_offset : float64 (N,), optional
         Polygon offset o (GL 1.4 section 3.5.5) added to each fragment's window z in float64;
@@ -557,12 +560,20 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
         test that removed it (for draw observers). The ordered stage then runs on the NumPy
         executor, the one that reports per fragment (the two are bit-identical).
 
+    backend : str, optional
+        Deprecated name of ``engine`` (one release).
+
     Returns
     -------
     FragmentCounters
     """
-    if backend not in BACKENDS:
-        raise ValueError(f"apply_fragment_ops: backend must be one of {BACKENDS}, got {backend!r}")
+    if backend is not None:
+        import warnings
+        warnings.warn("apply_fragment_ops(backend=) is deprecated; use engine=",
+                      DeprecationWarning, stacklevel=2)
+        engine = backend
+    if engine not in ENGINES:
+        raise ValueError(f"apply_fragment_ops: engine must be one of {ENGINES}, got {engine!r}")
     state.validate()
     n = len(frags)
     rgba = np.asarray(rgba, dtype=np.float32)
@@ -651,7 +662,7 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
             key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp, failed)
         outcome[idx] = failed
     else:
-        run = _ordered_numba if backend == "numba" else _ordered_numpy
+        run = _ordered_numba if engine == "numba" else _ordered_numpy
         killed, dwrites, passed, skilled, swrites = run(key, pix, zq, src, cbuf, dbuf, cc, sbuf,
                                                         sp)
     cnt.killed_depth = killed
@@ -663,3 +674,6 @@ def apply_fragment_ops(fb: Framebuffer, frags: Fragments, rgba: np.ndarray,
         cnt.color_writes = passed
         cnt.blended = passed if (blend is not None or logic is not None) else 0
     return cnt
+
+
+__getattr__ = _renamed(__name__, {"BACKENDS": "gpuemu.pipeline.fragment_ops:ENGINES"})

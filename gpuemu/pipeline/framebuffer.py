@@ -29,6 +29,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..runtime.quantizers import clamp01_f32, quantize_depth, quantize_unorm8
+
 from .state import ClearState, ScissorState
 
 __all__ = ["Framebuffer", "quantize_unorm8", "quantize_depth", "UNORM8_TO_FLOAT", "FRONT",
@@ -47,38 +49,6 @@ def aux_name(i: int) -> str:
 #: uint8 k -> float32(k / 255), the implied conversion to floating point before blending
 #: (section 4.1.7); 0 and 1 are invariant.
 UNORM8_TO_FLOAT = (np.arange(256, dtype=np.float64) / 255.0).astype(np.float32)
-
-
-def clamp01_f32(c: np.ndarray) -> np.ndarray:
-    """Clamp float32 values to [0, 1]; NaN becomes 0 (as a fixed-point conversion would)."""
-    # fmax returns the non-NaN operand, so NaN -> 0.
-    t = np.asarray(np.fmax(np.asarray(c, dtype=np.float32), np.float32(0)))
-    return np.minimum(t, np.float32(1), out=t)
-
-
-def quantize_unorm8(c: np.ndarray) -> np.ndarray:
-    """Round color components to the nearest 8-bit value (section 2.13.9), uint8.
-
-    The product ``c * 255`` of a float32 and 255 is exact in float64, so this is exactly
-    round-half-up of the real value (0.5 -> 128). NaN -> 0.
-    """
-    t = clamp01_f32(c).astype(np.float64)
-    t *= 255.0
-    t += 0.5
-    np.floor(t, out=t)
-    return t.astype(np.uint8)
-
-
-def quantize_depth(z: np.ndarray, bits: int) -> np.ndarray:
-    """Window depth in [0, 1] to the ``bits``-bit fixed-point value, uint32 (section 2.10.1).
-
-    z is clamped to [0, 1] first (NaN -> 0) and rounded to nearest (half up); for up to 29 bits
-    the product is exact in float64.
-    """
-    z = np.asarray(z, dtype=np.float32).astype(np.float64)
-    z = np.where(z > 0, np.minimum(z, 1.0), 0.0)
-    scale = float((1 << bits) - 1)
-    return np.floor(z * scale + 0.5).astype(np.uint32)
 
 
 class Framebuffer:

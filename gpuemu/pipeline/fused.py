@@ -43,7 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .. import gl
-from .._kernel_cache import jit, jit_generated, thread_count
+from ..runtime import jit, jit_generated, thread_count
 from .framebuffer import UNORM8_TO_FLOAT, quantize_unorm8
 from .lanes import LaneCode, indent, merge_env
 
@@ -389,7 +389,7 @@ def draw_triangles(plan: DrawPlan, ops: LaneCode, fb, ts, tris, inv_w, zw, vattr
     if len(groups) == 1:
         run(0)
     else:
-        from .._kernel_cache import run_lanes
+        from ..runtime import run_lanes
         run_lanes(lambda a, b: [run(g) for g in range(a, b)], len(groups), threads=len(groups),
                   min_lanes=1)
     tot = cnt.sum(axis=0)

@@ -22,7 +22,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import gl
-from .._kernel_cache import jit
+from ..runtime import jit
 
 __all__ = [
     "TRIANGLE_MODES",

@@ -32,7 +32,7 @@ import math
 import numpy as np
 
 from .. import gl
-from .._kernel_cache import jit
+from ..runtime import jit
 from ..errors import GLError
 from ..vp import ops as _vops
 

@@ -31,7 +31,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from .._kernel_cache import jit
+from ..runtime import jit
 import numpy as np
 
 from .raster import snap

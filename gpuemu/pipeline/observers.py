@@ -42,23 +42,12 @@ import numpy as np
 
 from .. import gl
 from .fragments import Fragments
+from .outcomes import (ALPHA, DEPTH, DISCARDED, EARLY_DEPTH, OUTCOME_NAMES, OWNERSHIP, PASSED,
+                       SCISSOR, STENCIL, outcome_name)
 
 __all__ = ["DrawBegin", "Rasterized", "Shaded", "FragmentOpsOutcome", "ObserverList",
            "DrawObservation", "OUTCOME_NAMES", "PASSED", "DISCARDED", "OWNERSHIP", "SCISSOR",
            "ALPHA", "STENCIL", "DEPTH", "EARLY_DEPTH", "outcome_name"]
-
-PASSED, DISCARDED, OWNERSHIP, SCISSOR, ALPHA, STENCIL, DEPTH, EARLY_DEPTH = range(8)
-#: Text of each outcome code, as a pixel history prints it.
-OUTCOME_NAMES = ("passed", "discarded by the fragment stage", "outside the window (pixel "
-                 "ownership)", "failed the scissor test", "failed the alpha test",
-                 "failed the stencil test", "failed the depth test",
-                 "failed the early depth test (not shaded)")
-
-
-def outcome_name(code: int) -> str:
-    """The text of an outcome code."""
-    return OUTCOME_NAMES[int(code)]
-
 
 # ------------------------------------------------------------------------------ records
 
@@ -346,7 +335,7 @@ class DrawObservation:
                     oc = np.zeros(sub.size, np.int8)
                     apply_fragment_ops(work, frags.subset(sub), rgba[sub], state,
                                        keep=None if keep_all is None else keep_all[sub],
-                                       backend="numpy",
+                                       engine="numpy",
                                        depth_offset=None if depth_offset is None
                                        else np.asarray(depth_offset)[sub], outcome=oc)
                     outcome[run] = oc

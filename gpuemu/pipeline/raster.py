@@ -21,7 +21,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._kernel_cache import jit, run_lanes
+from ..runtime import jit, run_lanes
 
 __all__ = [
     "DEFAULT_SUBPIXEL_BITS",

@@ -23,7 +23,8 @@ import math
 import numpy as np
 
 from .. import gl
-from .._kernel_cache import jit
+from ..runtime import jit
+from ..runtime.quantizers import quantize_unorm
 from .fragments import Fragments
 from .state import FogState, TexUnitState
 
@@ -266,17 +267,6 @@ def _lookup(frags: Fragments, unit: int, tex) -> np.ndarray:
     lod = np.zeros(n, np.float32) if lod is None else np.asarray(lod, np.float32)
     values = np.asarray(tex.sample(coords, lod), np.float32)
     return texture_source_color(values, tex.base_format)
-
-
-def quantize_unorm(c: np.ndarray, bits: int | None) -> np.ndarray:
-    """Round values in [0, 1] to the nearest k / (2^bits - 1) (half up); None: unchanged."""
-    if bits is None:
-        return c
-    if not 1 <= int(bits) <= 16:
-        raise ValueError(f"stage_bits must be in 1..16 or None, got {bits}")
-    m = float((1 << int(bits)) - 1)
-    k = np.floor(_clamp01(c).astype(np.float64) * m + 0.5)
-    return (k / m).astype(np.float32)
 
 
 def apply_texenv(frags: Fragments, units: list[TexUnitState], textures: dict,

@@ -19,7 +19,7 @@ from __future__ import annotations
 import numpy as np
 
 from .. import gl
-from .._kernel_cache import jit
+from ..runtime import jit
 from ..errors import GLError
 
 __all__ = ["TexGenState", "COORDS", "MODES", "generate", "texgen_command", "get_texgen"]

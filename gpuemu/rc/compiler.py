@@ -11,10 +11,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._kernel_cache import jit, jit_generated, run_lanes
+from ..runtime import jit, jit_generated, run_lanes
 from ..pipeline.lanes import LaneCode, indent
 from . import ir, ops
-from .plan import input_channels, make_plan
+from .plan import REGISTER_INPUTS, input_channels, make_plan
 
 __all__ = ["generate_source", "lane_code", "compile_kernel", "run_compiled", "cache_info"]
 
@@ -66,7 +66,7 @@ def lane_code(prog: ir.Program, hardware: bool, present: tuple = (),
     """One fragment's combiner code (:class:`~gpuemu.pipeline.lanes.LaneCode`).
 
     Locals (names start with ``prefix``): inputs ``{reg}_{ch}`` (float32, unclamped) for the
-    channels read of each supplied register in ``present`` (:data:`program.REGISTER_INPUTS`
+    channels read of each supplied register in ``present`` (:data:`plan.REGISTER_INPUTS`
     names; an absent one reads as 0, fog alpha as 1); outputs ``out0`` .. ``out3``. Data
     argument ``consts``: float32 (num_stages + 1, 2, 4), the last row the global constants for
     the final combiner. Register loads are clamped to [-1, 1] (and quantised in hardware
@@ -200,7 +200,7 @@ def generate_source(prog: ir.Program, hardware: bool, present: tuple = ()) -> tu
     the float32 constants it names.
 
     The kernel is ``kernel(<one (N, 4) float32 array per register in present>, consts, out)``:
-    ``present`` names the supplied registers in :data:`program.REGISTER_INPUTS` order.
+    ``present`` names the supplied registers in :data:`plan.REGISTER_INPUTS` order.
     """
     lane = lane_code(prog, hardware, present)
     loads = []
@@ -243,7 +243,6 @@ def run_compiled(prog: ir.Program, registers: dict, consts: np.ndarray,
     -------
     float32 (N, 4)
     """
-    from .program import REGISTER_INPUTS
     # Only the supplied registers the configuration reads are passed (the kernel loads no
     # other): unread ones are neither copied nor part of the kernel's signature, so the
     # same configuration compiles once whatever else the caller supplies.

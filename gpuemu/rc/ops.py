@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from ..runtime.quantizers import quantize9, quantize9_scalar
+
 __all__ = [
     "MAPPING_FUNCTIONS", "map_input", "output_clamp", "quantize9", "final_rgb",
     "color_sum", "mux_select", "load_clamp",
@@ -98,23 +100,3 @@ def color_sum(spare0, secondary, clamp):
 def final_rgb(a, b, c, d):
     """Final combiner RGB: min(A*B + (1-A)*C + D, 1) in that order of operations."""
     return np.minimum(a * b + (F1 - a) * c + d, F1)
-
-
-def quantize9(x):
-    """NV10/NV20 register precision: the nearest k/255 with k in [-256, 255].
-
-    Rounding rule (NVIDIA did not document it; this is our choice, FAITHFULNESS 57): round
-    half up, k = floor(255 x + 1/2), then clamp k to [-256, 255]. Computed in float64, where
-    255 x + 1/2 and the floor are exact, so the result is the correctly rounded float32 of
-    k/255 on every executor. NaN stays NaN.
-    """
-    k = np.floor(np.asarray(x, np.float64) * 255.0 + 0.5)
-    k = np.minimum(np.maximum(k, -256.0), 255.0)
-    return (k / 255.0).astype(np.float32)
-
-
-def quantize9_scalar(x):
-    """:func:`quantize9` for one float32 scalar (the compiled kernels' form; same operations)."""
-    k = np.floor(np.float64(x) * 255.0 + 0.5)
-    k = np.minimum(np.maximum(k, -256.0), 255.0)
-    return np.float32(k / 255.0)

@@ -10,7 +10,11 @@ from dataclasses import dataclass
 
 from . import ir
 
-__all__ = ["Plan", "make_plan", "input_channels"]
+__all__ = ["Plan", "make_plan", "input_channels", "REGISTER_INPUTS"]
+
+#: The registers a caller supplies per fragment (colours, texture results, fog), in the order
+#: the kernels take them.
+REGISTER_INPUTS = ("col0", "col1", "tex0", "tex1", "tex2", "tex3", "fog")
 
 
 def input_channels(inp: ir.Input, portion_alpha: bool) -> tuple:

@@ -6,11 +6,10 @@ import numpy as np
 from . import ir, ops
 from .formatter import format_program
 from .interpreter import run_interpreter
-from .plan import make_plan
+from .plan import REGISTER_INPUTS, make_plan
 
 __all__ = ["RegisterCombiners", "REGISTER_INPUTS", "PRECISIONS", "ENGINES"]
 
-REGISTER_INPUTS = ("col0", "col1", "tex0", "tex1", "tex2", "tex3", "fog")
 PRECISIONS = ("float", "hardware")
 ENGINES = ("numpy", "numba")
 

@@ -19,7 +19,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from .. import gl
+from .._deprecation import renamed
 from ..errors import GLError
+from ..runtime.quantizers import quantize, requantize
 
 #: Base internal formats and the names of their internal components, in storage order.
 BASE_COMPONENTS: dict[str, tuple[str, ...]] = {
@@ -284,39 +286,6 @@ def client_to_float(data: np.ndarray, kind: str, bits: int) -> np.ndarray:
     return (2.0 * data.astype(np.float64) + 1.0) / scale
 
 
-def quantise(values: np.ndarray, kind: str, bits: int) -> np.ndarray:
-    """Store float64 component values at a component's precision.
-
-    Parameters
-    ----------
-    values : ndarray of float64, any shape
-        Already clamped to the component's range (unsigned [0,1], signed [-1,1]).
-    kind, bits : str, int
-        Component storage (see :class:`InternalFormat`).
-
-    Returns
-    -------
-    ndarray of float32, same shape
-        ``"u"``: float32(k / (2^b - 1)) with k = floor(v (2^b - 1) + 1/2) (round to nearest,
-        halves up, so 0.5 in 8 bits is 128/255). ``"s"``: k / 2^(b-1) with
-        k = clamp(floor(v 2^(b-1) + 1/2), -2^(b-1), 2^(b-1) - 1). ``"f32"``: float32(v).
-        ``"f16"``: v rounded to half precision.
-    """
-    if kind == "u":
-        scale = float(2**bits - 1)
-        k = np.floor(values * scale + 0.5)
-        return (k / scale).astype(np.float32)
-    if kind == "s":
-        half = float(2 ** (bits - 1))
-        k = np.clip(np.floor(values * half + 0.5), -half, half - 1.0)
-        return (k / half).astype(np.float32)
-    if kind == "f16":
-        with np.errstate(over="ignore"):
-            return values.astype(np.float16).astype(np.float32)
-    with np.errstate(over="ignore"):
-        return values.astype(np.float32)
-
-
 def convert_pixels(data: np.ndarray, npix: int, format: int, type: int,
                    fmt: InternalFormat) -> np.ndarray:
     """Convert client pixel data to texels of an internal format.
@@ -393,21 +362,7 @@ def convert_pixels(data: np.ndarray, npix: int, format: int, type: int,
             v = np.clip(v, 0.0, 1.0)
         elif kind == "s":
             v = np.clip(v, -1.0, 1.0)
-        out[:, c] = quantise(v, kind, bits)
-    return out
-
-
-def requantise(values: np.ndarray, fmt: InternalFormat) -> np.ndarray:
-    """Clamp float64 component values (..., C) to each component's range and store them at
-    its precision (:func:`quantise`); float32 (..., C). Used for derived mipmap levels."""
-    out = np.empty(values.shape, dtype=np.float32)
-    for c in range(fmt.ncomp):
-        v = values[..., c]
-        if fmt.kinds[c] == "u":
-            v = np.clip(v, 0.0, 1.0)
-        elif fmt.kinds[c] == "s":
-            v = np.clip(v, -1.0, 1.0)
-        out[..., c] = quantise(v, fmt.kinds[c], fmt.bits[c])
+        out[:, c] = quantize(v, kind, bits)
     return out
 
 
@@ -434,3 +389,6 @@ def border_components(values: np.ndarray, fmt: InternalFormat) -> np.ndarray:
             v = np.clip(v, np.float32(-1), np.float32(1))
         out[c] = v
     return out
+
+__getattr__ = renamed(__name__, {"quantise": "gpuemu.runtime.quantizers:quantize",
+                                 "requantise": "gpuemu.runtime.quantizers:requantize"})

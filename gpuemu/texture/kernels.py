@@ -23,7 +23,9 @@ import math
 import numba
 import numpy as np
 
-from .._kernel_cache import jit
+from .. import _deprecation
+from ..runtime import jit
+from ..runtime import quantizers as _quantize
 
 from .packed import (
     COMPARE_GEQUAL, COMPARE_NONE, FILTER_LINEAR, FILTER_LINEAR_MIPMAP_LINEAR,
@@ -41,7 +43,7 @@ F2 = np.float32(2.0)
 
 # error_model="numpy": a zero-length cube direction divides 0 by 0 to NaN, as in NumPy,
 # instead of raising ZeroDivisionError.
-# jit: numba.njit plus gpuemu's disk cache (gpuemu._kernel_cache), so that a new kernel that
+# jit: numba.njit plus gpuemu's disk cache (gpuemu.runtime), so that a new kernel that
 # calls sample() loads sample's machine code instead of compiling it again (about 2 s).
 _jit = jit(fastmath=False, nogil=True, error_model="numpy")
 
@@ -83,13 +85,9 @@ def nearest_index(u, n):
     return np.int64(np.floor(u))
 
 
-@_jit
-def quantise_weight(a, bits):
-    """Round a filter weight to ``bits`` fraction bits (FAITHFULNESS 81), exact otherwise."""
-    if bits <= 0:
-        return a
-    scale = np.float32(1 << bits)
-    return np.floor(a * scale + FHALF) / scale
+#: Filter weights rounded to ``bits`` fraction bits (FAITHFULNESS 81): the one definition of
+#: :mod:`gpuemu.runtime.quantizers`, compiled.
+quantize_weight = _jit(_quantize.quantize_weight)
 
 
 @_jit
@@ -107,7 +105,7 @@ def linear_axis(u, n, wrap, bits):
     both indices modulo n under REPEAT."""
     a0 = u - FHALF
     fi = np.floor(a0)
-    alpha = quantise_weight(a0 - fi, bits)
+    alpha = quantize_weight(a0 - fi, bits)
     i0 = np.int64(fi)
     if wrap == WRAP_REPEAT:
         i0 = i0 % n
@@ -206,7 +204,7 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
                 else:
                     image = first + np.int64(np.floor(x)) - base
                     nimg = 2
-                    f = quantise_weight(lam - np.floor(lam), bits)
+                    f = quantize_weight(lam - np.floor(lam), bits)
     g = F1 - f
 
     dims = iparams[IP_DIMS]
@@ -381,4 +379,7 @@ def sample_many(texels, levels, iparams, fparams, coords, lods, out):
 
 __all__ = ["sample", "sample_inline", "sample_1d", "sample_2d", "sample_3d", "sample_many",
            "cube_face",
-           "texel_coord", "nearest_index", "linear_axis", "texel_row", "quantise_weight"]
+           "texel_coord", "nearest_index", "linear_axis", "texel_row", "quantize_weight"]
+
+__getattr__ = _deprecation.renamed(__name__,
+                                  {"quantise_weight": "gpuemu.texture.kernels:quantize_weight"})

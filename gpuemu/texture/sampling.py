@@ -9,6 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from .._deprecation import renamed
+from ..runtime.quantizers import quantize_weight
+
 from .packed import (
     COMPARE_GEQUAL, COMPARE_NONE, FILTER_LINEAR, FILTER_LINEAR_MIPMAP_LINEAR,
     FILTER_LINEAR_MIPMAP_NEAREST, FILTER_NEAREST, FILTER_NEAREST_MIPMAP_NEAREST, FP_BORDER,
@@ -71,14 +74,6 @@ def texel_coord(s: np.ndarray, n: np.ndarray, wrap: int, rect: bool) -> np.ndarr
 def nearest_index(u: np.ndarray, n: np.ndarray) -> np.ndarray:
     """Equation 3.19: floor(u), and n - 1 where u = n (s = 1). int64 (N,)."""
     return np.where(u == n.astype(np.float32), n - 1, np.floor(u).astype(np.int64))
-
-
-def quantise_weight(a: np.ndarray, bits: int) -> np.ndarray:
-    """Filter weights rounded to ``bits`` fraction bits; unchanged for bits <= 0."""
-    if bits <= 0:
-        return a
-    scale = np.float32(1 << bits)
-    return np.floor(a * scale + FHALF) / scale
 
 
 def compare_reference(r: np.ndarray) -> np.ndarray:
@@ -159,7 +154,7 @@ def sample_image(p: PackedTexture, image: np.ndarray, linear: bool, s: np.ndarra
     bits = int(ip[IP_WEIGHT_BITS])
     a0 = u - FHALF
     fi = np.floor(a0)
-    alpha = quantise_weight(a0 - fi, bits)[:, None]
+    alpha = quantize_weight(a0 - fi, bits)[:, None]
     i0 = fi.astype(np.int64)
     if ws == WRAP_REPEAT:
         i0 = i0 % w
@@ -174,7 +169,7 @@ def sample_image(p: PackedTexture, image: np.ndarray, linear: bool, s: np.ndarra
         return (F1 - alpha) * tex(i0, zero_i, zero_i) + alpha * tex(i1, zero_i, zero_i)
     b0 = v - FHALF
     fj = np.floor(b0)
-    beta = quantise_weight(b0 - fj, bits)[:, None]
+    beta = quantize_weight(b0 - fj, bits)[:, None]
     j0 = fj.astype(np.int64)
     if wt == WRAP_REPEAT:
         j0 = j0 % h
@@ -190,7 +185,7 @@ def sample_image(p: PackedTexture, image: np.ndarray, linear: bool, s: np.ndarra
                 + ab01 * tex(i0, j1, zero_i) + ab11 * tex(i1, j1, zero_i))
     g0 = x - FHALF
     fk = np.floor(g0)
-    gamma = quantise_weight(g0 - fk, bits)[:, None]
+    gamma = quantize_weight(g0 - fk, bits)[:, None]
     k0 = fk.astype(np.int64)
     if wr == WRAP_REPEAT:
         k0 = k0 % d
@@ -302,7 +297,7 @@ def sample(p: PackedTexture, coords: np.ndarray, lod: np.ndarray | None = None) 
                     d1 = np.floor(x[~top]).astype(np.int64)
                     img1 = first[bi] + d1 - base
                     lb = lam[bi]
-                    f = quantise_weight(lb - np.floor(lb), int(ip[IP_WEIGHT_BITS]))[:, None]
+                    f = quantize_weight(lb - np.floor(lb), int(ip[IP_WEIGHT_BITS]))[:, None]
                     blend = (bi, img1, linear, f)
     for idx, image, linear in groups:
         out[idx] = sample_image(p, image, linear, s[idx], t[idx], r[idx])
@@ -315,4 +310,7 @@ def sample(p: PackedTexture, coords: np.ndarray, lod: np.ndarray | None = None) 
 
 
 __all__ = ["sample", "sample_image", "cube_face", "texel_coord", "nearest_index",
-           "quantise_weight", "compare_reference", "shadow_compare"]
+           "quantize_weight", "compare_reference", "shadow_compare"]
+
+__getattr__ = renamed(__name__,
+                      {"quantise_weight": "gpuemu.runtime.quantizers:quantize_weight"})

@@ -11,7 +11,7 @@ from ..errors import GLError
 from . import sampling
 from .formats import (
     BASE_COMPONENTS, InternalFormat, border_components, check_format_match, convert_pixels,
-    internal_format, pixel_format, pixel_type, requantise,
+    internal_format, pixel_format, pixel_type, requantize,
 )
 from .packed import (
     COMPARE_CODES, COMPARE_NONE, FILTER_CODES, N_FPARAMS, N_IPARAMS, WRAP_CODES, FP_BORDER,
@@ -339,7 +339,7 @@ class Texture:
                              np.take(red, [b + n], axis=axis)]
                 red = np.concatenate(parts, axis=axis)
                 sizes[a] = n // 2
-            cur = requantise(red, img.fmt)
+            cur = requantize(red, img.fmt)
             self._faces[face][level] = Image(img.fmt, sizes[0], sizes[1], sizes[2], img.border,
                                              cur)
 

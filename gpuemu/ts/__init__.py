@@ -13,8 +13,8 @@ Layers, one file each: ``lexer`` and ``parser`` (``!!TS1.0`` text to :mod:`ir`, 
 checks and the TexEnv INVALID_OPERATION rules), ``formatter`` (IR back to text),
 ``consistency`` (stage consistency for the bound textures), ``plan`` (what each stage computes),
 ``ops`` (per-operation float32 arithmetic), ``interpreter`` (NumPy), ``compiler`` (Numba kernel
-specialised by the configuration), ``program`` (:class:`TextureShader`), ``mintex`` (the
-Weiler et al. 2002 minimum texture).
+specialised by the configuration), ``program`` (:class:`TextureShader`). The Weiler et al.
+2002 minimum texture is the application's: :mod:`celproj.projection.mintex`.
 """
 from __future__ import annotations
 

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from .._kernel_cache import jit, jit_generated
+from ..runtime import jit, jit_generated
 from ..pipeline.lanes import LaneCode, indent
 from . import ir, ops
 from .plan import CONVENTIONAL

@@ -5,7 +5,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .._kernel_cache import run_lanes
+from ..runtime import run_lanes
 from ..texture.texture import without_compare
 from . import ir
 from .consistency import analyse

@@ -34,7 +34,7 @@ import numba
 import numpy as np
 
 from .._elementwise import NoAliasPipeline
-from .._kernel_cache import KernelCache, jit_generated, run_lanes
+from ..runtime import KernelCache, jit_generated, run_lanes
 from . import ir, semantics
 from .interpreter import liveness, source_components
 

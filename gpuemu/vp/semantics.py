@@ -184,7 +184,7 @@ def _any_denormal_py(bits):
 
 
 def _compiled_scan():
-    from .._kernel_cache import jit
+    from ..runtime import jit
     return jit(fastmath=False, nogil=True)(_any_denormal_py)
 
 

@@ -6,7 +6,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from celproj.optical import get_model, segment_integral
+from celproj.optics.optical import get_model, segment_integral
 
 
 def pixel_rays(cam):
@@ -105,7 +105,7 @@ def integrate(mesh, cam, tf, model="ea", background=(0, 0, 0, 0)):
 
 def edge_distance_px(mesh, cam):
     """(H, W) distance in pixels from each pixel centre to the nearest projected cell edge."""
-    from celproj.mesh import TET_EDGES
+    from celproj.mesh.tetmesh import TET_EDGES
 
     x0, y0, w, h = cam.viewport
     mvp = cam.projection @ cam.modelview

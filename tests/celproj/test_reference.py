@@ -12,13 +12,13 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as hst
 
-from celproj.camera import Camera, ortho
-from celproj.generators import box, hollow_box, notched_box, single_tetrahedron
-from celproj.mesh import TetMesh
-from celproj.optical import (AbsorptionOnly, DepthCue, EmissionAbsorption, EmissionOnly, Isosurface,
-                             segment_integral)
+from celproj.projection.camera import Camera, ortho
+from celproj.mesh.generators import box, hollow_box, notched_box, single_tetrahedron
+from celproj.mesh.tetmesh import TetMesh
+from celproj.optics.optical import (AbsorptionOnly, DepthCue, EmissionAbsorption, EmissionOnly,
+                                    Isosurface, segment_integral)
 from celproj.reference import gauss_error_constant, pixel_rays, render_reference
-from celproj.transfer import TransferFunction
+from celproj.optics.transfer import TransferFunction
 
 TAU = 2.0
 COLOR = np.array([0.9, 0.5, 0.2])

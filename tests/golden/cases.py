@@ -127,12 +127,12 @@ def _grid(n):
 
 def _render(s):
     import celproj
-    from celproj import generators
+    from celproj.mesh import generators
 
     mesh = MESHES[s["mesh"]](generators)
     extra = {}
     if "offset" in s:          # the mesh moved far from the origin (float64 points)
-        from celproj.mesh import TetMesh
+        from celproj.mesh.tetmesh import TetMesh
 
         mesh = TetMesh(mesh.points + s["offset"], mesh.cells, mesh.scalars,
                        dict(mesh.point_data), mesh.scalar_name, mesh.name)

@@ -265,7 +265,7 @@ def test_fragment_ops_blend_with_pruned_loads_gives_the_numpy_bits():
     from gpuemu.pipeline.fragments import Fragments
     rng = np.random.default_rng(3)
     results = []
-    for backend in ("numpy", "numba"):
+    for engine in ("numpy", "numba"):
         fb = Framebuffer(4, 2, "rgba8", depth=False)
         fb.color[:] = rng.integers(0, 256, fb.color.shape, dtype=np.uint8) if not results \
             else results[0][1]
@@ -281,7 +281,7 @@ def test_fragment_ops_blend_with_pruned_loads_gives_the_numpy_bits():
                        np.ones(n, bool))
         rgba = np.random.default_rng(5).random((n, 4), dtype=np.float32)
         before = fb.color.copy()
-        fragment_ops.apply_fragment_ops(fb, fr, rgba, state, backend=backend)
+        fragment_ops.apply_fragment_ops(fb, fr, rgba, state, engine=engine)
         results.append((fb.color.copy(), before))
     np.testing.assert_array_equal(results[0][0], results[1][0])
     np.testing.assert_array_equal(results[0][0][..., 3], results[0][1][..., 3])  # alpha masked
@@ -462,7 +462,7 @@ def test_fragment_ops_depth_only_pass_encodes_no_colour(monkeypatch):
         rows.append(np.asarray(rgba).shape[0])
         return orig(self, rgba)
     monkeypatch.setattr(Framebuffer, "encode_color", spy)
-    for backend in ("numpy", "numba"):
+    for engine in ("numpy", "numba"):
         fb = Framebuffer(2, 2, "rgba8", depth=True)
         fb.color[:] = 7
         state = FragmentOpsState()
@@ -473,14 +473,14 @@ def test_fragment_ops_depth_only_pass_encodes_no_colour(monkeypatch):
                        np.float32([0.25, 0.5, 0.75, 1.0]), np.arange(n, dtype=np.int32),
                        np.ones(n, bool))
         cnt = fragment_ops.apply_fragment_ops(fb, fr, np.ones((n, 4), np.float32), state,
-                                              backend=backend)
+                                              engine=engine)
         assert rows[-1] == 0 and cnt.passed == 3            # z = 1.0 fails LESS against 1.0
         assert np.all(fb.color == 7)
         want = np.floor(np.float64([0.25, 0.5, 0.75]) * (2 ** 24 - 1) + 0.5)
         np.testing.assert_array_equal(fb.depth.reshape(-1)[:3], want)
         state.alpha_test.enabled = True                     # the alpha test reads the colour
         fragment_ops.apply_fragment_ops(fb, fr, np.ones((n, 4), np.float32), state,
-                                        backend=backend)
+                                        engine=engine)
         assert rows[-1] == n
 
 

@@ -3,9 +3,9 @@ the routed ray parameter divided by the maximum edge length (and q = 1)."""
 import numpy as np
 import pytest
 
-from celproj.attributes import build_arrays, program_parameters
-from celproj.camera import Camera
-from celproj.generators import box
+from celproj.projection.attributes import build_arrays, program_parameters
+from celproj.projection.camera import Camera
+from celproj.mesh.generators import box
 from gpuemu import programs, vp
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from gpuemu import gl, programs, ts
-from gpuemu.ts.mintex import make_min_texture, min_lookup_error, min_texture_data
+from celproj.projection.mintex import make_min_texture, min_lookup_error, min_texture_data
 from tests.gpuemu.ts.helpers import ramp_3d
 
 SIZE = 16

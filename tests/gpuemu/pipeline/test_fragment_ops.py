@@ -16,7 +16,7 @@ from gpuemu.pipeline.fragments import Fragments
 from gpuemu.pipeline.framebuffer import Framebuffer
 from gpuemu.pipeline.state import BLEND_FACTORS, FragmentOpsState
 
-BACKENDS = ["numpy", "numba"]
+ENGINES = ["numpy", "numba"]
 SRC_FACTORS = list(BLEND_FACTORS)
 DST_FACTORS = [f for f in BLEND_FACTORS if f != gl.SRC_ALPHA_SATURATE]
 
@@ -108,13 +108,13 @@ def test_every_factor_pair_numpy_rgba8(sf):
         d = stored_values(fb, fb.color[0])
         s = fb.decode_color(fb.encode_color(src)).astype(np.float64)  # quantised first
         c = np.asarray(st.blend.color, np.float64).astype(np.float32).astype(np.float64)
-        apply_fragment_ops(fb, fr, src, st, backend="numpy")
+        apply_fragment_ops(fb, fr, src, st, engine="numpy")
         assert_rgba8_matches(fb.color[0], ref_blend(gl.FUNC_ADD, sf, df, s, d, c))
 
 
 @pytest.mark.parametrize("fmt", ["rgba8", "float32"])
 @pytest.mark.parametrize("i", range(len(SRC_FACTORS)))
-def test_factors_both_backends_bit_identical(fmt, i):
+def test_factors_both_engines_bit_identical(fmt, i):
     # Each factor once as a source and once as a destination (15 kernels per format),
     # through BlendFuncSeparate so that RGB and alpha factors differ.
     sf = SRC_FACTORS[i]
@@ -128,12 +128,12 @@ def test_factors_both_backends_bit_identical(fmt, i):
     st.blend.equation = eq
     st.blend.set_color(0.25, 0.5, 0.9, 0.4)
     results = []
-    for be in BACKENDS:
+    for be in ENGINES:
         fb, fr, src = random_setup(fmt, 200, seed=100 + i)
         d = stored_values(fb, fb.color[0])
         s = fb.decode_color(fb.encode_color(src)).astype(np.float64)
         c = np.asarray(st.blend.color, np.float32).astype(np.float64)
-        cnt = apply_fragment_ops(fb, fr, src, st, backend=be)
+        cnt = apply_fragment_ops(fb, fr, src, st, engine=be)
         assert cnt.blended == 200 and cnt.passed == 200
         ref = ref_blend(eq, sf, df, s, d, c, sfa, dfa)
         if fmt == "rgba8":
@@ -144,7 +144,7 @@ def test_factors_both_backends_bit_identical(fmt, i):
     assert results[0].tobytes() == results[1].tobytes()
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 @pytest.mark.parametrize("eq", [gl.MIN, gl.MAX])
 def test_min_max_ignore_factors(be, eq):
     fb, fr, src = random_setup("rgba8", 50, seed=7)
@@ -154,7 +154,7 @@ def test_min_max_ignore_factors(be, eq):
     st.blend.equation = eq
     d = fb.color[0].copy()
     s = fb.encode_color(src)
-    apply_fragment_ops(fb, fr, src, st, backend=be)
+    apply_fragment_ops(fb, fr, src, st, engine=be)
     want = np.minimum(s, d) if eq == gl.MIN else np.maximum(s, d)
     assert np.array_equal(fb.color[0], want)
     st2 = FragmentOpsState()
@@ -164,7 +164,7 @@ def test_min_max_ignore_factors(be, eq):
     assert state_key(fb, st) == state_key(fb, st2)
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_colors_quantised_before_and_after_blending(be):
     # src alpha 0.5 becomes 128/255 before blending: r = 1 * 128/255 -> 128,
     # b = 1 * (1 - 128/255) = 127/255 -> 127 (not 127.5 -> 128).
@@ -174,7 +174,7 @@ def test_colors_quantised_before_and_after_blending(be):
     st.blend.enabled = True
     st.blend.set_func(gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA)
     apply_fragment_ops(fb, frags([0], [0]), np.array([[1, 0, 0, 0.5]], np.float32), st,
-                       backend=be)
+                       engine=be)
     # alpha: (128/255)^2 + 1 * 127/255 = (64.25 + 127) / 255 -> 191.
     assert fb.color[0, 0].tolist() == [128, 0, 127, 191]
 
@@ -184,7 +184,7 @@ def test_blend_disabled_writes_rounded_color():
     st = FragmentOpsState()
     cnt = apply_fragment_ops(fb, frags([0, 1], [0, 0]),
                              np.array([[0.5, 0.25, 1.2, -1], [1 / 3, 2 / 3, 0, 1]], np.float32),
-                             st, backend="numba")
+                             st, engine="numba")
     assert fb.color[0, 0].tolist() == [128, 64, 255, 0]  # 63.75 -> 64; clamped
     assert fb.color[0, 1].tolist() == [85, 170, 0, 255]
     assert cnt.blended == 0 and cnt.color_writes == 2
@@ -195,15 +195,15 @@ def test_float32_buffer_clamps_not_quantises():
     st = FragmentOpsState()
     st.blend.enabled = True
     st.blend.set_func(gl.ONE, gl.ONE)
-    for be in BACKENDS:
+    for be in ENGINES:
         fb.color[...] = 0.0
         rgba = np.array([[0.3, 0.6, 0.7, 0.2], [0.3, 0.6, 0.7, 0.2]], np.float32)
-        apply_fragment_ops(fb, frags([0, 0], [0, 0]), rgba, st, backend=be)
+        apply_fragment_ops(fb, frags([0, 0], [0, 0]), rgba, st, engine=be)
         want = np.minimum(np.float32(0.3) + np.float32(0.3), 1), 1.0, 1.0, np.float32(0.4)
         assert fb.color[0, 0].tolist() == [np.float32(want[0]), 1.0, 1.0, np.float32(0.4)]
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_src_alpha_saturate_without_destination_alpha(be):
     # No alpha in the buffer: Ad = 1, so f = min(As, 1 - 1) = 0; the alpha factor is 1 but
     # alpha is not stored.
@@ -213,7 +213,7 @@ def test_src_alpha_saturate_without_destination_alpha(be):
     st.blend.enabled = True
     st.blend.set_func(gl.SRC_ALPHA_SATURATE, gl.ONE)
     apply_fragment_ops(fb, frags([0], [0]), np.array([[1, 1, 1, 0.5]], np.float32), st,
-                       backend=be)
+                       engine=be)
     assert fb.color[0, 0].tolist() == [10, 20, 30, 255]
 
 
@@ -239,7 +239,7 @@ def sequential_reference(fmt, w, h, x, y, zq, src_k, dst_k, depth0, blend, depth
     return color, depth
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_three_overlapping_fragments_non_commutative(be):
     # "Over" compositing of red, green, blue halves onto white, in that order.
     fb = Framebuffer(1, 1)
@@ -248,7 +248,7 @@ def test_three_overlapping_fragments_non_commutative(be):
     st.blend.enabled = True
     st.blend.set_func(gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA)
     rgba = np.array([[1, 0, 0, 0.5], [0, 1, 0, 0.5], [0, 0, 1, 0.5]], np.float32)
-    apply_fragment_ops(fb, frags([0, 0, 0], [0, 0, 0]), rgba, st, backend=be)
+    apply_fragment_ops(fb, frags([0, 0, 0], [0, 0, 0]), rgba, st, engine=be)
     c = np.array([255.0, 255, 255, 255])
     a = 128 / 255
     for k in range(3):
@@ -286,11 +286,11 @@ def test_many_overlapping_fragments_match_sequential_loop(case):
         st.depth.mask = dwrite
     dst0 = rng.integers(0, 256, (h, w, 4)).astype(np.uint8)
     out = {}
-    for be in BACKENDS:
+    for be in ENGINES:
         fb = Framebuffer(w, h)
         fb.color[...] = dst0
         fb.depth[...] = fb.encode_depth(np.full((h, w), 0.7, np.float32))
-        cnt = apply_fragment_ops(fb, frags(x, y, z), src, st, backend=be)
+        cnt = apply_fragment_ops(fb, frags(x, y, z), src, st, engine=be)
         out[be] = (fb.color.copy(), fb.depth.copy(), cnt)
     assert out["numpy"][0].tobytes() == out["numba"][0].tobytes()
     assert np.array_equal(out["numpy"][1], out["numba"][1])
@@ -315,19 +315,19 @@ def test_float32_many_overlaps_bit_identical():
     st.blend.enabled = True
     st.blend.set_func(gl.ONE_MINUS_DST_COLOR, gl.SRC_ALPHA)
     res = []
-    for be in BACKENDS:
+    for be in ENGINES:
         fb = Framebuffer(3, 3, color="float32", depth=False)
-        apply_fragment_ops(fb, frags(x, y), src, st, backend=be)
+        apply_fragment_ops(fb, frags(x, y), src, st, engine=be)
         res.append(fb.color.tobytes())
     assert res[0] == res[1]
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_last_fragment_wins_without_depth_and_blend(be):
     fb = Framebuffer(2, 1)
     rgba = np.array([[1, 0, 0, 1], [0, 1, 0, 1], [0, 0, 1, 1], [1, 1, 1, 1]], np.float32)
     apply_fragment_ops(fb, frags([0, 0, 0, 1], [0, 0, 0, 0]), rgba, FragmentOpsState(),
-                       backend=be)
+                       engine=be)
     assert fb.color[0, 0].tolist() == [0, 0, 255, 255]
 
 
@@ -349,7 +349,7 @@ def test_alpha_test_fixed_point(func):
     rgba = np.zeros((6, 4), np.float32)
     rgba[:, 3] = alphas
     rgba[:, 0] = 1.0
-    cnt = apply_fragment_ops(fb, frags(np.arange(6), np.zeros(6)), rgba, st, backend="numpy")
+    cnt = apply_fragment_ops(fb, frags(np.arange(6), np.zeros(6)), rgba, st, engine="numpy")
     want = np.array([bool(ALPHA_FUNCS[func](kk, 128.0)) for kk in k])
     assert (fb.color[0, :, 0] == 255).tolist() == want.tolist()
     assert cnt.killed_alpha == int((~want).sum())
@@ -372,7 +372,7 @@ def test_alpha_test_ref_clamped_and_float32_compares_floats():
 DEPTH_FUNCS = dict(ALPHA_FUNCS)
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_depth_functions(be):
     # Stored 0.5; incoming below, equal, above. Eight functions; one kernel each.
     zs = np.array([0.25, 0.5, 0.75], np.float32)
@@ -383,7 +383,7 @@ def test_depth_functions(be):
         st.depth.enabled = True
         st.depth.func = func
         cnt = apply_fragment_ops(fb, frags([0, 1, 2], [0, 0, 0], zs), np.ones((3, 4), np.float32),
-                                 st, backend=be)
+                                 st, engine=be)
         want = np.array([bool(op(z, 0.5)) for z in zs])
         assert (fb.color[0, :, 0] == 255).tolist() == want.tolist(), gl.name(func)
         stored = np.where(want, fb.encode_depth(zs), fb.encode_depth(np.float32(0.5)))
@@ -391,7 +391,7 @@ def test_depth_functions(be):
         assert cnt.killed_depth == int((~want).sum()) and cnt.depth_writes == int(want.sum())
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_depth_compared_at_buffer_precision(be):
     # Two fragments at one pixel, z differing by 1e-6: at 16 bits both round to the same
     # value so LESS rejects the second; at 24 bits (1 step = 6e-8) it passes.
@@ -401,14 +401,14 @@ def test_depth_compared_at_buffer_precision(be):
         st = FragmentOpsState()
         st.depth.enabled = True
         rgba = np.array([[1, 0, 0, 1], [0, 1, 0, 1]], np.float32)
-        cnt = apply_fragment_ops(fb, frags([0, 0], [0, 0], z), rgba, st, backend=be)
+        cnt = apply_fragment_ops(fb, frags([0, 0], [0, 0], z), rgba, st, engine=be)
         assert (cnt.killed_depth == 0) == second_passes
         assert fb.color[0, 0, 1] == (255 if second_passes else 0)
         assert fb.depth[0, 0] == np.floor(np.float64(z[1 if second_passes else 0]) *
                                           (2 ** bits - 1) + 0.5)
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_depth_mask_and_disabled_test(be):
     fb = Framebuffer(1, 1)
     st = FragmentOpsState()
@@ -416,14 +416,14 @@ def test_depth_mask_and_disabled_test(be):
     st.depth.mask = False
     rgba = np.array([[1, 0, 0, 1], [0, 1, 0, 1]], np.float32)
     z = np.array([0.4, 0.6], np.float32)
-    cnt = apply_fragment_ops(fb, frags([0, 0], [0, 0], z), rgba, st, backend=be)
+    cnt = apply_fragment_ops(fb, frags([0, 0], [0, 0], z), rgba, st, engine=be)
     # Depth not written, so the farther second fragment still passes against 1.0.
     assert fb.depth[0, 0] == 2 ** 24 - 1 and fb.color[0, 0, 1] == 255
     assert cnt.depth_writes == 0 and cnt.killed_depth == 0
     st.depth.enabled = False
     st.depth.mask = True
     fb.depth[...] = 0  # everything would fail LESS, but the test is off
-    cnt = apply_fragment_ops(fb, frags([0], [0], [0.5]), rgba[:1], st, backend=be)
+    cnt = apply_fragment_ops(fb, frags([0], [0], [0.5]), rgba[:1], st, engine=be)
     assert fb.depth[0, 0] == 0 and fb.color[0, 0, 0] == 255 and cnt.depth_writes == 0
 
 
@@ -437,7 +437,7 @@ def test_no_depth_buffer_depth_test_passes():
 
 
 # ----------------------------------------------------------------------------- scissor etc.
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_ownership_scissor_keep_and_counters(be):
     fb = Framebuffer(4, 4)
     st = FragmentOpsState()
@@ -448,7 +448,7 @@ def test_ownership_scissor_keep_and_counters(be):
     keep = np.ones(9, bool)
     keep[-1] = False
     cnt = apply_fragment_ops(fb, frags(x, y), np.ones((9, 4), np.float32), st, keep=keep,
-                             backend=be)
+                             engine=be)
     assert (cnt.killed_shader, cnt.killed_ownership, cnt.killed_scissor, cnt.passed) == (1, 2, 2, 4)
     d = cnt.as_dict()
     assert d["fragments_in"] == sum(d[k] for k in d if k.startswith("killed")) + d["passed"]
@@ -456,7 +456,7 @@ def test_ownership_scissor_keep_and_counters(be):
     assert lit.sum() == 4 and lit[1:3, 1:3].all()
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_color_mask(be):
     fb = Framebuffer(1, 1)
     fb.color[0, 0] = (10, 20, 30, 40)
@@ -464,7 +464,7 @@ def test_color_mask(be):
     st.color_mask = (False, True, False, True)
     st.blend.enabled = True
     st.blend.set_func(gl.ONE, gl.ONE)
-    apply_fragment_ops(fb, frags([0], [0]), np.full((1, 4), 0.5, np.float32), st, backend=be)
+    apply_fragment_ops(fb, frags([0], [0]), np.full((1, 4), 0.5, np.float32), st, engine=be)
     assert fb.color[0, 0].tolist() == [10, 20 + 128, 30, 40 + 128]
 
 
@@ -491,8 +491,8 @@ def test_state_key_and_kernel_cache():
 def test_errors():
     fb = Framebuffer(1, 1)
     st = FragmentOpsState()
-    with pytest.raises(ValueError, match="backend"):
-        apply_fragment_ops(fb, frags([0], [0]), np.ones((1, 4), np.float32), st, backend="gpu")
+    with pytest.raises(ValueError, match="engine"):
+        apply_fragment_ops(fb, frags([0], [0]), np.ones((1, 4), np.float32), st, engine="gpu")
     with pytest.raises(ValueError, match="shape"):
         apply_fragment_ops(fb, frags([0], [0]), np.ones((2, 4), np.float32), st)
     with pytest.raises(ValueError, match="SRC_ALPHA_SATURATE"):
@@ -504,9 +504,9 @@ def test_errors():
 
 def test_empty_batch():
     fb = Framebuffer(1, 1)
-    for be in BACKENDS:
+    for be in ENGINES:
         cnt = apply_fragment_ops(fb, Fragments.empty(), np.zeros((0, 4), np.float32),
-                                 FragmentOpsState(), backend=be)
+                                 FragmentOpsState(), engine=be)
         assert cnt.fragments_in == 0 and cnt.passed == 0
 
 
@@ -520,7 +520,7 @@ def test_empty_batch():
        depth=hs.sampled_from([None] + list(DEPTH_FUNCS)), depth_mask=hs.booleans(),
        color_mask=hs.tuples(hs.booleans(), hs.booleans(), hs.booleans(), hs.booleans()),
        alpha=hs.booleans(), seed=hs.integers(0, 2 ** 31))
-def test_random_states_backends_bit_identical(fmt, eq, factors, depth, depth_mask, color_mask,
+def test_random_states_engines_bit_identical(fmt, eq, factors, depth, depth_mask, color_mask,
                                               alpha, seed):
     rng = np.random.default_rng(seed)
     w, h, n = 4, 3, 600
@@ -541,12 +541,12 @@ def test_random_states_backends_bit_identical(fmt, eq, factors, depth, depth_mas
     st.alpha_test.set_func(gl.GEQUAL, 0.1)
     init_c = rng.random((h, w, 4)).astype(np.float32)
     outs = []
-    for be in BACKENDS:
+    for be in ENGINES:
         fb = Framebuffer(w, h, color=fmt, alpha=alpha)
         fb.color[...] = fb.encode_color(init_c.reshape(-1, 4)).reshape(h, w, 4)
         if not alpha:
             fb.color[..., 3] = 255 if fmt == "rgba8" else 1.0
         fb.depth[...] = fb.encode_depth(np.float32(0.5))
-        cnt = apply_fragment_ops(fb, frags(x, y, z), src, st, backend=be)
+        cnt = apply_fragment_ops(fb, frags(x, y, z), src, st, engine=be)
         outs.append((fb.color.tobytes(), fb.depth.tobytes(), cnt))
     assert outs[0] == outs[1]

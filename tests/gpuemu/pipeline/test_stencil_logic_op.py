@@ -15,7 +15,7 @@ from gpuemu.pipeline.fragments import Fragments
 from gpuemu.pipeline.framebuffer import Framebuffer
 from gpuemu.pipeline.state import FragmentOpsState, LOGIC_OPS, STENCIL_OPS
 
-BACKENDS = ["numpy", "numba"]
+ENGINES = ["numpy", "numba"]
 
 CMP = {gl.NEVER: lambda a, b: False, gl.ALWAYS: lambda a, b: True,
        gl.LESS: lambda a, b: a < b, gl.LEQUAL: lambda a, b: a <= b,
@@ -78,7 +78,7 @@ def ref_run(width, height, bits, xs, ys, zs, st, depth_on, depth_func):
 
 
 # ----------------------------------------------------------------------------- stencil
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 @pytest.mark.parametrize("op", STENCIL_OPS)
 def test_each_stencil_action_on_chosen_values(be, op):
     # Values at the ends of the range and in the middle, 8 bits, ref 0x5A, all-ones masks.
@@ -90,13 +90,13 @@ def test_each_stencil_action_on_chosen_values(be, op):
     st.stencil.set_func(gl.ALWAYS, 0x5A, 0xFF)
     st.stencil.set_op(gl.KEEP, gl.KEEP, op)
     cnt = apply_fragment_ops(fb, frags(range(6), [0] * 6), np.ones((6, 4), np.float32), st,
-                             backend=be)
+                             engine=be)
     want = [ref_stencil_action(op, int(v), 0x5A, 8) for v in start]
     assert fb.stencil[0].tolist() == want
     assert cnt.passed == 6 and cnt.stencil_writes == (0 if op == gl.KEEP else 6)
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_stencil_counts_overlapping_fragments(be):
     # INCR on every fragment: the stencil value is the number of fragments of the pixel,
     # saturating at 2^s - 1 = 7 with 3 bits; INCR_WRAP wraps to 0 after 7.
@@ -110,11 +110,11 @@ def test_stencil_counts_overlapping_fragments(be):
         st = FragmentOpsState()
         st.stencil.enabled = True
         st.stencil.set_op(gl.KEEP, gl.KEEP, op)
-        apply_fragment_ops(fb, frags(x, y), np.ones((300, 4), np.float32), st, backend=be)
+        apply_fragment_ops(fb, frags(x, y), np.ones((300, 4), np.float32), st, engine=be)
         assert np.array_equal(fb.stencil, want)
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_stencil_func_ref_and_masks(be):
     # Section 4.1.5: (ref & mask) func (stored & mask), ref clamped to [0, 2^s - 1]; the
     # write mask keeps the other bits. 4 bits: ref 100 -> 15.
@@ -126,7 +126,7 @@ def test_stencil_func_ref_and_masks(be):
     st.stencil.set_op(gl.ZERO, gl.KEEP, gl.REPLACE)
     st.stencil.writemask = 0b0110
     cnt = apply_fragment_ops(fb, frags(range(4), [0] * 4), np.ones((4, 4), np.float32), st,
-                             backend=be)
+                             engine=be)
     # stored & 1011b: 0011, 1011, 0011, 1011 -> pass at pixels 1 and 3 (REPLACE with 1111
     # under mask 0110), fail at 0 and 2 (ZERO under mask 0110).
     assert fb.stencil[0].tolist() == [0b0001, 0b1111, 0b0001, 0b1111]
@@ -134,7 +134,7 @@ def test_stencil_func_ref_and_masks(be):
     assert fb.color[0, :, 0].tolist() == [0, 255, 0, 255]
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_depth_fail_and_pass_actions(be):
     # z-fail counting as in shadow volumes: a first fragment sets depth 0.25; later ones at
     # 0.75 fail LESS (dpfail INCR), ones at 0.1 pass (dppass DECR).
@@ -148,7 +148,7 @@ def test_depth_fail_and_pass_actions(be):
     fb.stencil[0, 0] = 10
     z = [0.75, 0.75, 0.75, 0.1, 0.75]
     cnt = apply_fragment_ops(fb, frags([0] * 5, [0] * 5, z), np.ones((5, 4), np.float32), st,
-                             backend=be)
+                             engine=be)
     assert fb.stencil[0, 0] == 10 + 4 - 1
     assert (cnt.killed_depth, cnt.passed, cnt.stencil_writes) == (4, 1, 5)
 
@@ -169,7 +169,7 @@ def test_random_stencil_depth_sequences_match_reference_and_each_other(seed):
                                    gl.LEQUAL)
     rgba = rng.uniform(0, 1, (n, 4)).astype(np.float32)
     bufs = []
-    for be in BACKENDS:
+    for be in ENGINES:
         fb = Framebuffer(5, 4, stencil=True, stencil_bits=3)
         st = FragmentOpsState()
         st.depth.enabled = True
@@ -178,7 +178,7 @@ def test_random_stencil_depth_sequences_match_reference_and_each_other(seed):
         st.stencil.set_func(cfg["func"], cfg["ref"], cfg["vmask"])
         st.stencil.set_op(cfg["fail"], cfg["zfail"], cfg["zpass"])
         st.stencil.writemask = cfg["wmask"]
-        cnt = apply_fragment_ops(fb, frags(x, y, z), rgba, st, backend=be)
+        cnt = apply_fragment_ops(fb, frags(x, y, z), rgba, st, engine=be)
         assert np.array_equal(fb.stencil, want), be
         assert (cnt.killed_stencil, cnt.killed_depth, cnt.passed) == (ks, kd, passed)
         bufs.append((fb.stencil.copy(), fb.depth.copy(), fb.color.copy(), cnt.as_dict()))
@@ -197,7 +197,7 @@ def test_no_stencil_buffer_means_pass_and_no_change():
     assert state_key(fb, st)[5] is None
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_stencil_writemask_zero_writes_nothing(be):
     fb = Framebuffer(1, 1, stencil=True)
     fb.stencil[0, 0] = 3
@@ -205,7 +205,7 @@ def test_stencil_writemask_zero_writes_nothing(be):
     st.stencil.enabled = True
     st.stencil.set_op(gl.ZERO, gl.ZERO, gl.ZERO)
     st.stencil.writemask = 0x100        # no bit of an 8-bit buffer
-    cnt = apply_fragment_ops(fb, frags([0], [0]), np.ones((1, 4), np.float32), st, backend=be)
+    cnt = apply_fragment_ops(fb, frags([0], [0]), np.ones((1, 4), np.float32), st, engine=be)
     assert fb.stencil[0, 0] == 3 and cnt.stencil_writes == 0
 
 
@@ -235,7 +235,7 @@ def truth_table_op(op, s, d):
     return out
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_all_sixteen_logic_ops_on_bit_patterns(be):
     # Source 0xCA = 202 (a fragment color 202/255 rounds back to 202), destination 0xAC,
     # and the reverse pair in the green channel, all zeros/ones in blue / alpha.
@@ -250,7 +250,7 @@ def test_all_sixteen_logic_ops_on_bit_patterns(be):
         st.logic_op.op = op
         st.blend.enabled = True             # replaced by the logic op
         st.blend.set_func(gl.ZERO, gl.ZERO)
-        cnt = apply_fragment_ops(fb, frags([0], [0]), src.astype(np.float32), st, backend=be)
+        cnt = apply_fragment_ops(fb, frags([0], [0]), src.astype(np.float32), st, engine=be)
         s8 = [202, 0xAC, 0x00, 0xFF]
         want = [truth_table_op(op, s8[c], int(dst[c])) for c in range(4)]
         assert fb.color[0, 0].tolist() == want, gl.name(op)
@@ -258,7 +258,7 @@ def test_all_sixteen_logic_ops_on_bit_patterns(be):
     del fb0
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_logic_op_ordered_and_masked(be):
     # XOR applied three times on one pixel under ColorMask(R, B): R = 0x0F ^ a ^ b ^ c.
     fb = Framebuffer(1, 1)
@@ -269,7 +269,7 @@ def test_logic_op_ordered_and_masked(be):
     st.color_mask = (True, False, True, False)
     vals = np.array([0x11, 0x80, 0xFF], np.float64)
     rgba = np.repeat((vals / 255.0)[:, None], 4, axis=1).astype(np.float32)
-    apply_fragment_ops(fb, frags([0] * 3, [0] * 3), rgba, st, backend=be)
+    apply_fragment_ops(fb, frags([0] * 3, [0] * 3), rgba, st, engine=be)
     x = 0x11 ^ 0x80 ^ 0xFF
     assert fb.color[0, 0].tolist() == [0x0F ^ x, 7, 0x33 ^ x, 9]
 
@@ -298,7 +298,7 @@ def test_logic_op_state_key():
     assert state_key(fb, st)[6] == gl.NAND
 
 
-@pytest.mark.parametrize("be", BACKENDS)
+@pytest.mark.parametrize("be", ENGINES)
 def test_stencil_never_and_depth_never(be):
     # Stencil NEVER: every fragment fails and takes sfail (INCR): the count of fragments.
     fb = Framebuffer(2, 1, stencil=True)
@@ -307,7 +307,7 @@ def test_stencil_never_and_depth_never(be):
     st.stencil.set_func(gl.NEVER, 0, 0xFF)
     st.stencil.set_op(gl.INCR, gl.KEEP, gl.KEEP)
     cnt = apply_fragment_ops(fb, frags([0, 0, 1], [0, 0, 0]), np.ones((3, 4), np.float32), st,
-                             backend=be)
+                             engine=be)
     assert fb.stencil[0].tolist() == [2, 1] and cnt.killed_stencil == 3 and cnt.passed == 0
     # Stencil passes, depth NEVER: dpfail (REPLACE with ref 9) on every fragment.
     st.stencil.set_func(gl.ALWAYS, 9, 0xFF)
@@ -315,7 +315,7 @@ def test_stencil_never_and_depth_never(be):
     st.depth.enabled = True
     st.depth.func = gl.NEVER
     cnt = apply_fragment_ops(fb, frags([0, 1], [0, 0]), np.ones((2, 4), np.float32), st,
-                             backend=be)
+                             engine=be)
     assert fb.stencil[0].tolist() == [9, 9] and cnt.killed_depth == 2
 
 
@@ -326,7 +326,7 @@ def test_logic_ops_random_overlaps_engines_identical():
     rgba = rng.uniform(0, 1, (n, 4)).astype(np.float32)
     for op in (gl.XOR, gl.NAND, gl.OR_REVERSE, gl.EQUIV):
         out = []
-        for be in BACKENDS:
+        for be in ENGINES:
             fb = Framebuffer(3, 2)
             fb.color[:] = rng.integers(0, 256, (2, 3, 4), dtype=np.uint8) if be == "numpy" \
                 else out[0][1]
@@ -334,7 +334,7 @@ def test_logic_ops_random_overlaps_engines_identical():
             st = FragmentOpsState()
             st.logic_op.enabled = True
             st.logic_op.op = op
-            apply_fragment_ops(fb, frags(x, y), rgba, st, backend=be)
+            apply_fragment_ops(fb, frags(x, y), rgba, st, engine=be)
             out.append((fb.color.copy(), start))
         assert out[0][0].tobytes() == out[1][0].tobytes()
         # and against a per-fragment Python loop over Table 4.2

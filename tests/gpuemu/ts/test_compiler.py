@@ -7,7 +7,7 @@ from gpuemu import gl
 from gpuemu.ts import TextureShader, assemble, ir
 from gpuemu.ts.compiler import cache_info, compile_plan, kernel_source
 from gpuemu.ts.consistency import analyse
-from gpuemu.ts.mintex import make_min_texture
+from celproj.projection.mintex import make_min_texture
 from gpuemu.ts.plan import build_plan
 
 from .helpers import ramp_2d, ramp_3d

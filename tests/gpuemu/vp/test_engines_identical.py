@@ -264,12 +264,12 @@ def test_inputs_of_any_layout_and_dtype():
 
 def test_lane_chunks_on_threads_give_one_call_bits(monkeypatch):
     """run_lanes splits the record arrays into slices for threads: the same bits."""
-    from gpuemu import _kernel_cache
+    from gpuemu.runtime import lanes as runtime_lanes
     prog = vp.assemble(ALL_OPCODES, "all_opcodes.vp")
     inp = lanes(997, 31)
     c = params(32)
     one = prog.run(inp, c, engine="numba")
-    monkeypatch.setattr(_kernel_cache, "MIN_LANES_PER_THREAD", 7)
+    monkeypatch.setattr(runtime_lanes, "MIN_LANES_PER_THREAD", 7)
     monkeypatch.setenv("GPUEMU_THREADS", "3")
-    assert _kernel_cache.lane_chunks(997) != [(0, 997)]
+    assert runtime_lanes.lane_chunks(997) != [(0, 997)]
     assert_same_bits(one, prog.run(inp, c, engine="numba"))

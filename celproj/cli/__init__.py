@@ -1,0 +1,394 @@
+"""``celproj``: the cell-projection application's command line.
+
+With no command it runs the main job, ``render`` of the default scene. Commands:
+
+    celproj [render] [MESH] [-o OUT] [...]   render a mesh (default: the combustion chamber)
+    celproj vertex-demo                      run the complete cell-projection vertex program
+                                             on a built-in tetrahedron with both engines and
+                                             print its per-vertex outputs
+
+Other modules add commands through :func:`~celproj.cli.common.register_subcommand`:
+``register_subcommand("debug-pixel", add_parser, run)`` (:mod:`celproj.cli.debug_pixel`,
+:mod:`celproj.cli.report`).
+"""
+from __future__ import annotations
+
+import argparse
+import json
+import re
+import sys
+
+import numpy as np
+
+from .common import _SUBCOMMANDS, parse_view, register_subcommand
+
+__all__ = ["main", "vertex_demo", "build_parser", "register_subcommand", "render_command",
+           "parse_view"]
+
+#: Further modules whose import registers subcommands (missing ones are skipped); the
+#: package's own (debug-pixel, report) are imported by :func:`build_parser`.
+HOOK_MODULES: tuple = ()
+
+
+def _load_hooks() -> None:
+    import importlib
+
+    from . import debug_pixel, report  # noqa: F401  (importing them registers their commands)
+
+    for mod in HOOK_MODULES:
+        try:
+            importlib.import_module(mod)
+        except ModuleNotFoundError as exc:
+            if exc.name != mod:
+                raise
+
+
+def vertex_demo(out=None, azimuth: float = 30.0, elevation: float = 20.0) -> int:
+    """Assemble ``programs/weiler2002/cellproj.vp``, run it on the front faces of a built-in
+    tetrahedron with the NumPy interpreter and the compiled kernel, print the outputs and
+    whether the two engines agree bit for bit. Returns the exit status."""
+    from gpuemu import programs, vp
+
+    from ..projection.attributes import build_arrays, program_parameters
+    from ..projection.camera import Camera
+    from ..mesh.generators import single_tetrahedron
+
+    out = out or sys.stdout
+    mesh = single_tetrahedron()
+    arrays = build_arrays(mesh)
+    cam = Camera.orbit(mesh.bounds, 256, 256, azimuth, elevation)
+    params = program_parameters(cam, thickness_range=arrays.max_scale, origin=arrays.origin)
+    prog = vp.assemble(programs.read("weiler2002/cellproj.vp"), source="weiler2002/cellproj.vp")
+
+    front = arrays.front_face_mask(cam.towards_viewer())[0]          # (4,) faces of cell 0
+    sel = np.flatnonzero(np.repeat(front, 3))
+    inputs = {"OPOS": arrays.position[sel], "COL0": arrays.color[sel], "TEX0": arrays.texcoord[sel]}
+    wanted = ("HPOS", "TEX0", "TEX1", "TEX2", "TEX3", "COL0")
+    res = {e: prog.run(inputs, params, engine=e, outputs=wanted) for e in ("numpy", "numba")}
+    same = all(np.array_equal(res["numpy"][k].view(np.uint32), res["numba"][k].view(np.uint32))
+               for k in wanted)
+
+    print(f"{prog!r}", file=out)
+    print(f"mesh: {mesh.name}, view azimuth {azimuth:g}, elevation {elevation:g}; "
+          f"{int(front.sum())} front faces of 4, {sel.size} vertices", file=out)
+    print("c[12] (towards viewer) = " + " ".join(f"{v:+.6f}" for v in params[12, :3]), file=out)
+    np.set_printoptions(precision=6, suppress=True, linewidth=120)
+    for i, vtx in enumerate(sel):
+        face, j = divmod(int(vtx), 3)
+        print(f"face {face} vertex idx {j}: v = {arrays.position[vtx, :3]}", file=out)
+        for k in wanted:
+            vals = " ".join(f"{v:+.6f}" for v in res["numba"][k][i])
+            print(f"    o[{k}] = ({vals})", file=out)
+    print("engines bit-identical: " + ("yes" if same else "NO"), file=out)
+    return 0 if same else 1
+
+
+def _add_render_arguments(r: argparse.ArgumentParser) -> None:
+    from ..raycast.options import add_arguments as add_raycast_arguments
+    from ..projection.options import ALL_PATHS, EXTRA_PATHS
+
+    r.add_argument("mesh", nargs="?", metavar="MESH",
+                   help="mesh file (.off, PLOT3D .xyz with its q file, meshio formats); "
+                        "default: the embedded combustion chamber")
+    r.add_argument("-o", "--output", default="celproj.png", metavar="OUT",
+                   help="image file, .png (8-bit) or .exr (float); default celproj.png")
+    r.add_argument("--size", default=None, metavar="WxH", help="image size (default 256x256)")
+    r.add_argument("--path", default="geforce3", choices=ALL_PATHS + EXTRA_PATHS,
+                   help="fragment stage: the GeForce3/4 or Radeon 8500 programs, exact float "
+                        "arithmetic, the float64 reference ray caster, or the multi-pass "
+                        "ARB_fragment_program ray caster (raycast)")
+    from ..projection.models import model_names
+    r.add_argument("--model", default="ea",
+                   help=f"optical model: {', '.join(model_names())} (default ea)")
+    r.add_argument("--iso", default=None, metavar="VALUES",
+                   help="comma-separated iso-values (for --model iso)")
+    r.add_argument("--light", action="append", default=None, metavar="X,Y,Z[,R,G,B]",
+                   help="directional light (model coordinates, towards the light) and its "
+                        "colour (default 1,1,1) for lit isosurfaces; repeat for more lights")
+    r.add_argument("--tf", default=None, metavar="PRESET_OR_JSON",
+                   help="transfer function: a preset name or a ParaView JSON colour map")
+    r.add_argument("--scalar", default=None, metavar="NAME", help="point field to render")
+    r.add_argument("--q", default=None, metavar="QFILE", help="PLOT3D solution file")
+    r.add_argument("--view", default="30,20", metavar="AZIMUTH,ELEVATION",
+                   help="view direction in degrees (default 30,20)")
+    r.add_argument("--zoom", default=1.0, type=float, metavar="F", help="zoom factor")
+    r.add_argument("--camera", default=None, metavar="FILE.json",
+                   help="camera (modelview, projection, viewport) from a --json output")
+    r.add_argument("--table-size", default=64, type=int, metavar="N",
+                   help="pre-integration table texels per axis (power of two, default 64)")
+    r.add_argument("--edge-fix", default=None, choices=("off", "on"),
+                   help="the edge-artifact fix (default on; off: the slides' method as "
+                        "printed, with its edge artifacts)")
+    r.add_argument("--model-option", action="append", default=None, metavar="KEY=VALUE",
+                   help="a model option (repeatable), VALUE as JSON or else a string, e.g. "
+                        "ambient=0.5, colors=[[1,0,0]], alpha=ramp, far_weight=0.1")
+    r.add_argument("--force", action="append", default=None, metavar="PART",
+                   choices=("sort", "depth_buffer", "lighting", "blending", "table_3d"),
+                   help="keep a part the model leaves out (repeatable): sort, depth_buffer, "
+                        "lighting, blending (the image stays bit for bit), table_3d (within "
+                        "1/255); --json lists it under forced (for timing what leaving it "
+                        "out saves)")
+    r.add_argument("--recentre", default="auto", choices=("auto", "on", "off"),
+                   help="build the vertex arrays relative to an origin near the mesh, the "
+                        "translation folded into the modelview in float64 (default auto: "
+                        "where the mesh's offset would cost float32 positions over 4 bits)")
+    r.add_argument("--json", action="store_true",
+                   help="print one JSON object with settings, camera, counts and times")
+    r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_raycast_arguments(r)
+
+
+def _render_options(args) -> dict:
+    """The model options, plus the ray caster's own options for ``--path raycast`` (given for
+    another path, they are an error rather than silently ignored)."""
+    from ..raycast.options import options_from_args
+
+    opts = _model_options(args.model_option or [])
+    ray = options_from_args(args)
+    if args.path == "raycast":
+        return {**opts, **ray}
+    defaults = {"max_passes": None, "time_limit": None, "opacity_threshold": None,
+                "perspective": None, "table_format": "rgba8", "reentry": True,
+                "early_depth_test": True}
+    given = [k for k, v in ray.items() if v != defaults[k]]
+    if given:
+        names = ", ".join("--" + {"reentry": "no-reentry", "early_depth_test": "no-early-depth"}
+                          .get(k, k.replace("_", "-")) for k in given)
+        raise _ArgError(f"{names} only apply to --path raycast")
+    return opts
+
+
+def _model_options(items) -> dict:
+    """``--model-option KEY=VALUE`` items as a dict; VALUE parsed as JSON (numbers, lists,
+    true/false), otherwise kept as a string. The model checks the keys and values."""
+    opts = {}
+    for item in items:
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep or not key.isidentifier():
+            raise _ArgError(f"--model-option wants KEY=VALUE (e.g. ambient=0.5), got {item!r}")
+        try:
+            opts[key] = json.loads(value)
+        except ValueError:
+            opts[key] = value.strip()
+    return opts
+
+
+def _floats(text: str, what: str, n=None):
+    try:
+        vals = [float(v) for v in text.split(",") if v.strip() != ""]
+    except ValueError:
+        vals = None
+    if not vals or (n is not None and len(vals) != n) or not all(np.isfinite(vals)):
+        want = f"{n} comma-separated numbers" if n else "comma-separated numbers"
+        raise _ArgError(f"{what} wants {want}, got {text!r}")
+    return vals
+
+
+class _ArgError(Exception):
+    pass
+
+
+def render_command(args, out=None, err=None) -> int:
+    """Run ``celproj render``; returns the exit status (2 for bad arguments, meshes, cameras or
+    output files: every failure is one ``celproj render: error: ...`` line on ``err``).
+
+    Warnings (mesh repairs, zero-volume cells, iso-values outside the scalar range) are printed
+    as ``celproj render: warning: ...`` lines; the render goes on.
+    """
+    import warnings
+
+    from ..errors import RenderError
+
+    out = out or sys.stdout
+    err = err or sys.stderr
+    shown = set()
+
+    def warn_line(message, *rest, **kw):
+        text = " ".join(str(message).split())
+        if text not in shown:
+            shown.add(text)
+            print(f"celproj render: warning: {text}", file=err)
+
+    try:
+        with warnings.catch_warnings():
+            # every repair or doubt about the input, each once; other categories keep
+            # their filters (a deprecation inside a library is not the user's business)
+            warnings.simplefilter("always", UserWarning)
+            warnings.showwarning = warn_line
+            res = _render_and_save(args, warn_line)
+    except (_ArgError, RenderError, OSError) as exc:
+        print(f"celproj render: error: {_one_line(exc)}", file=err)
+        return 2
+    except Exception as exc:     # a bug, not bad input: say so, keep the one-line contract
+        import os
+        if os.environ.get("CELPROJ_TRACEBACK"):
+            raise
+        print(f"celproj render: error: internal error ({type(exc).__name__}: {_one_line(exc)}); "
+              f"set CELPROJ_TRACEBACK=1 for the traceback", file=err)
+        return 2
+    if args.json:
+        print(json.dumps(res.stats, indent=None, default=_jsonable), file=out)
+    else:
+        print(_summary(args.output, res.stats), file=out)
+    return 0
+
+
+def _one_line(exc) -> str:
+    return " ".join(str(exc).split()) or type(exc).__name__
+
+
+def _render_and_save(args, warn):
+    """Check the arguments and the output file, load the mesh, render, write the image."""
+    from gpuemu.imageio import check_writable
+
+    from ..projection.camera import Camera
+    from ..projection.renderer import Renderer
+
+    view = _floats(args.view, "--view", 2)
+    iso = _floats(args.iso, "--iso") if args.iso else None
+    lights = []
+    for text in args.light or []:
+        v = _floats(text, "--light")
+        if len(v) not in (3, 6) or not any(v[:3]):
+            raise _ArgError(f"--light wants X,Y,Z (non-zero) or X,Y,Z,R,G,B, got {text!r}")
+        d = np.asarray(v[:3], np.float64)
+        lights.append((d / np.linalg.norm(d), np.asarray(v[3:] or (1.0, 1.0, 1.0))))
+    ext = args.output.lower().rsplit(".", 1)[-1] if "." in args.output else ""
+    if ext not in ("png", "exr"):
+        raise _ArgError(f"-o wants a .png or .exr file, got {args.output!r}")
+    # Before the render, not after it: a missing, non-folder or unwritable destination.
+    try:
+        check_writable(args.output)
+    except OSError as exc:
+        raise _ArgError(f"-o: {exc}") from None
+    camera = None
+    if args.camera:
+        try:
+            camera = Camera.load(args.camera)
+        except (OSError, ValueError) as exc:
+            raise _ArgError(f"--camera {args.camera}: {_one_line(exc)}") from None
+    options = _render_options(args)
+    r = Renderer(args.mesh, args.scalar, args.q)
+    if iso:
+        lo, hi = r.mesh.scalar_range
+        outside = [v for v in iso if not lo <= v <= hi]
+        if outside:
+            warn(f"--iso {', '.join(f'{v:g}' for v in outside)} outside the range "
+                 f"[{lo:g}, {hi:g}] of the scalar {r.mesh.scalar_name!r}: nothing is drawn "
+                 f"for {'it' if len(outside) == 1 else 'them'}")
+    res = r.render(size=args.size or None, path=args.path, model=args.model, tf=args.tf,
+                   iso=iso, lights=lights, view=view, zoom=args.zoom, camera=camera,
+                   table_size=args.table_size,
+                   progress=False if args.no_progress else None,
+                   edge_fix=args.edge_fix, force=tuple(args.force or ()),
+                   recentre=args.recentre, model_options=options)
+    res.stats["settings"]["output"] = args.output
+    res.save(args.output)
+    return res
+
+
+def _summary(output: str, stats: dict) -> str:
+    """The one-line report of a render; the counts each path has (the reference ray caster
+    has pixels, not faces and fragments)."""
+    s, c, t = stats["settings"], stats["counts"], stats["times"]
+    names = (("cells", "cells"), ("front_faces", "front faces"), ("fragments", "fragments"),
+             ("pixels", "pixels"))
+    counts = ", ".join(f"{c[k]} {label}" for k, label in names if k in c)
+    return (f"celproj: wrote {output} ({s['size']}, {s['path']}, {s['model']}): {counts} "
+            f"in {t['total']:.2f} s")
+
+
+def _jsonable(o):
+    if isinstance(o, np.generic):
+        return o.item()
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    return str(o)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    _load_hooks()
+    p = argparse.ArgumentParser(prog="celproj", description="View-independent cell projection "
+                                "of tetrahedral meshes on the emulated 2002 pipeline. "
+                                "Without a command: render the default scene.")
+    sub = p.add_subparsers(dest="command")
+    r = sub.add_parser("render", help="render a mesh (the default command)")
+    _add_render_arguments(r)
+    d = sub.add_parser("vertex-demo",
+                       help="run the cell-projection vertex program on a tetrahedron")
+    d.add_argument("--view", default="30,20", help="AZIMUTH,ELEVATION in degrees")
+    for name, (add, _run) in _SUBCOMMANDS.items():
+        add(sub)
+    return p
+
+
+def _view(text: str):
+    try:
+        return parse_view(text)
+    except ValueError as exc:
+        raise SystemExit(f"celproj: error: {exc}") from None
+
+
+#: A value that starts like a negative number: "-30,20", "-.5", "-1e3".
+_NEGATIVE_VALUE = re.compile(r"^-(\d|\.\d)")
+
+
+def _attach_negative_values(parser: argparse.ArgumentParser, argv: list) -> list:
+    """``--view -30,20`` as ``--view=-30,20``.
+
+    argparse takes a token that starts with ``-`` for an option unless it is a plain negative
+    number (``-30``), so ``-30,20`` (a list of numbers) after an option that wants a value is
+    rejected with "expected one argument". Joining the two for every long option that takes
+    one value (in any subcommand) lets such values through; anything else is left alone.
+    """
+    takes_value = set()
+    todo = [parser]
+    while todo:
+        p = todo.pop()
+        for a in p._actions:
+            if isinstance(a, argparse._SubParsersAction):
+                todo.extend(a.choices.values())
+            elif isinstance(a, (argparse._StoreAction, argparse._AppendAction)) \
+                    and a.nargs is None:
+                takes_value.update(o for o in a.option_strings if o.startswith("--"))
+    out, i = [], 0
+    while i < len(argv):
+        tok = argv[i]
+        if tok == "--":
+            out.extend(argv[i:])
+            break
+        if tok in takes_value and i + 1 < len(argv) and _NEGATIVE_VALUE.match(argv[i + 1]):
+            out.append(f"{tok}={argv[i + 1]}")
+            i += 2
+            continue
+        out.append(tok)
+        i += 1
+    return out
+
+
+def main(argv=None) -> int:
+    argv = list(sys.argv[1:] if argv is None else argv)
+    parser = build_parser()
+    argv = _attach_negative_values(parser, argv)
+    commands = {"render", "vertex-demo", *_SUBCOMMANDS}
+    # No command (or only render options): the default job is `render`.
+    if not argv or (argv[0] not in commands and argv[0] not in ("-h", "--help")):
+        argv = ["render"] + argv
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as exc:       # argparse prints its message; bad arguments are status 2
+        return int(exc.code or 0)
+    if args.command == "render":
+        return render_command(args)
+    if args.command == "vertex-demo":
+        az, el = _view(getattr(args, "view", "30,20"))
+        return vertex_demo(azimuth=az, elevation=el)
+    if args.command in _SUBCOMMANDS:
+        return int(_SUBCOMMANDS[args.command][1](args) or 0)
+    parser.error(f"unknown command {args.command!r}")
+    return 2
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,182 @@
+"""Tetrahedral meshes: vertices, cells, per-vertex scalars and named point fields.
+
+A :class:`TetMesh` holds
+
+- ``points``: ``(n_points, 3)`` float64 vertex positions,
+- ``cells``: ``(n_cells, 4)`` int64 vertex indices, positively oriented after validation
+  (``det[v1 - v0, v2 - v0, v3 - v0] > 0``),
+- ``scalars``: ``(n_points,)`` float64, the field that is rendered,
+- ``point_data``: optional further named ``(n_points,)`` float64 fields (``with_scalar(name)``
+  selects one of them as the rendered scalar).
+
+Errors about a mesh are :class:`MeshError` (a ``ValueError``) naming the offending cells or
+vertices; repairs are announced with :class:`MeshRepairWarning` (``warnings`` module) saying
+what was done (both defined in :mod:`celproj.errors`). Readers live in
+:mod:`celproj.mesh.readers`, generators in :mod:`celproj.mesh.generators`, the checks in
+:mod:`celproj.mesh.validate`, adjacency and per-cell planes in :mod:`celproj.mesh.connectivity`.
+"""
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from ..errors import MeshError, MeshQualityWarning, MeshRepairWarning, format_indices
+
+__all__ = ["TetMesh", "MeshError", "MeshRepairWarning", "MeshQualityWarning",
+           "TET_EDGES", "format_indices"]
+
+#: The six edges of a tetrahedron as local vertex pairs.
+TET_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]], dtype=np.int64)
+
+
+@dataclass(eq=False)
+class TetMesh:
+    """A tetrahedral mesh with a scalar field on its vertices.
+
+    Parameters
+    ----------
+    points : array_like, shape (n_points, 3)
+        Vertex positions, stored as float64.
+    cells : array_like, shape (n_cells, 4)
+        Vertex indices of each tetrahedron, stored as int64.
+    scalars : array_like, shape (n_points,)
+        The rendered scalar field, stored as float64.
+    point_data : dict of str to array_like, optional
+        Further named per-vertex fields, each ``(n_points,)``; stored as float64.
+    scalar_name : str
+        Name of the rendered field (``"scalar"`` unless a reader chose one).
+    name : str
+        Free-form description (file name, generator call).
+
+    Notes
+    -----
+    The arrays are not copied when they already have the right dtype and shape; treat a mesh
+    as immutable (connectivity is cached on first use). Shapes are checked here; value rules
+    (finite coordinates, indices in range, orientation, manifoldness) are checked by
+    :func:`celproj.validate.validate`.
+    """
+
+    points: np.ndarray
+    cells: np.ndarray
+    scalars: np.ndarray
+    point_data: dict = field(default_factory=dict)
+    scalar_name: str = "scalar"
+    name: str = ""
+
+    def __post_init__(self):
+        self.points = np.ascontiguousarray(self.points, dtype=np.float64)
+        if self.points.ndim != 2 or self.points.shape[1] != 3:
+            raise MeshError(f"points must have shape (n_points, 3), got {self.points.shape}")
+        cells = np.asarray(self.cells)
+        if cells.size == 0:
+            cells = cells.reshape(0, 4)
+        if cells.ndim != 2 or cells.shape[1] != 4:
+            raise MeshError(f"cells must have shape (n_cells, 4), got {cells.shape}")
+        if cells.dtype.kind not in "iu":
+            if cells.dtype.kind == "f" and np.all(np.isfinite(cells)) and np.all(cells == np.round(cells)):
+                cells = cells.astype(np.int64)
+            else:
+                raise MeshError(f"cells must hold integer vertex indices, got dtype {cells.dtype}")
+        self.cells = np.ascontiguousarray(cells, dtype=np.int64)
+        self.scalars = np.ascontiguousarray(self.scalars, dtype=np.float64).reshape(-1)
+        if self.scalars.shape[0] != self.points.shape[0]:
+            raise MeshError(f"scalars must have one value per point ({self.points.shape[0]}), "
+                            f"got {self.scalars.shape[0]}")
+        pd = {}
+        for k, v in dict(self.point_data).items():
+            v = np.ascontiguousarray(v, dtype=np.float64).reshape(-1)
+            if v.shape[0] != self.points.shape[0]:
+                raise MeshError(f"point field {k!r} must have one value per point "
+                                f"({self.points.shape[0]}), got {v.shape[0]}")
+            pd[str(k)] = v
+        self.point_data = pd
+        self._cache = {}
+
+    # ------------------------------------------------------------------ sizes
+    @property
+    def n_points(self) -> int:
+        return int(self.points.shape[0])
+
+    @property
+    def n_cells(self) -> int:
+        return int(self.cells.shape[0])
+
+    def __repr__(self) -> str:
+        return (f"TetMesh({self.n_points} points, {self.n_cells} cells, scalar={self.scalar_name!r}"
+                f", fields={sorted(self.point_data)}{', ' + self.name if self.name else ''})")
+
+    # ------------------------------------------------------------- derived data
+    @property
+    def bounds(self) -> np.ndarray:
+        """``(2, 3)`` float64: minimum and maximum corner of the bounding box."""
+        return np.stack([self.points.min(axis=0), self.points.max(axis=0)])
+
+    @property
+    def scalar_range(self) -> tuple[float, float]:
+        """(min, max) of the rendered scalar."""
+        return float(self.scalars.min()), float(self.scalars.max())
+
+    def cell_points(self) -> np.ndarray:
+        """``(n_cells, 4, 3)`` float64: the vertex positions of every cell."""
+        return self.points[self.cells]
+
+    def signed_volumes(self) -> np.ndarray:
+        """``(n_cells,)`` float64: ``det[v1-v0, v2-v0, v3-v0] / 6`` (positive = positive orientation)."""
+        p = self.cell_points()
+        e1, e2, e3 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]
+        return np.einsum("ij,ij->i", e1, np.cross(e2, e3)) / 6.0
+
+    def edge_lengths(self) -> np.ndarray:
+        """``(n_cells, 6)`` float64: lengths of the edges :data:`TET_EDGES` of every cell."""
+        p = self.cell_points()
+        d = p[:, TET_EDGES[:, 1]] - p[:, TET_EDGES[:, 0]]
+        d *= d
+        return np.sqrt(d[..., 0] + d[..., 1] + d[..., 2])
+
+    def max_edge_lengths(self) -> np.ndarray:
+        """``(n_cells,)`` float64: the longest edge of each cell (the slides' per-tet ``scale``)."""
+        if "max_edge" not in self._cache:
+            self._cache["max_edge"] = self.edge_lengths().max(axis=1)
+        return self._cache["max_edge"]
+
+    def max_edge_length(self) -> float:
+        """The longest edge of the whole mesh (the global length normalisation)."""
+        return float(self.max_edge_lengths().max()) if self.n_cells else 0.0
+
+    def centroids(self) -> np.ndarray:
+        """``(n_cells, 3)`` float64 cell centroids (cached; do not modify)."""
+        if "centroids" not in self._cache:
+            p = self.points
+            c = self.cells
+            self._cache["centroids"] = 0.25 * (p[c[:, 0]] + p[c[:, 1]] + p[c[:, 2]] + p[c[:, 3]])
+        return self._cache["centroids"]
+
+    # ---------------------------------------------------------------- variants
+    def with_scalar(self, name: str) -> "TetMesh":
+        """The same mesh rendering the point field ``name`` instead.
+
+        Raises
+        ------
+        MeshError
+            If there is no such field (the message lists the available ones).
+        """
+        fields = dict(self.point_data)
+        fields.setdefault(self.scalar_name, self.scalars)
+        if name not in fields:
+            raise MeshError(f"no point field {name!r}; available: {', '.join(sorted(fields))}")
+        m = TetMesh(self.points, self.cells, fields[name], fields, name, self.name)
+        m._cache = {k: v for k, v in self._cache.items() if k in ("max_edge",)}
+        return m
+
+    def with_cells(self, cells: np.ndarray) -> "TetMesh":
+        """The same points and fields with another cell array."""
+        return TetMesh(self.points, cells, self.scalars, self.point_data, self.scalar_name, self.name)
+
+    def connectivity(self, convention: str = "standard"):
+        """Cached :class:`celproj.connectivity.Connectivity` of this mesh (see that module)."""
+        key = ("conn", convention)
+        if key not in self._cache:
+            from .connectivity import compute_connectivity
+            self._cache[key] = compute_connectivity(self, convention=convention)
+        return self._cache[key]
