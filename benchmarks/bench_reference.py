@@ -3,7 +3,7 @@
 Run: ``python benchmarks/bench_reference.py`` (prints a Markdown table) or
 ``pytest benchmarks/bench_reference.py -m benchmark``.
 
-The scene is ``celproj.generators.default_scene()`` (215,040 cells) seen with
+The scene is ``celproj.mesh.generators.default_scene()`` (215,040 cells) seen with
 ``Camera.orbit(bounds, n, n, 30, 20)``; "rays/s" counts every pixel's ray (most miss the
 elongated mesh), "hit rays/s" only those that enter it, "segments/s" the cells walked.
 """

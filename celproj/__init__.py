@@ -14,7 +14,7 @@ Laid out by part (docs/architecture.md, "celproj"):
 
 ``celproj.render(mesh, ...)`` renders (:func:`celproj.projection.renderer.render`); it, the
 :class:`Renderer` and :class:`RenderResult` are imported lazily. The module names of the
-earlier flat layout (``celproj.readers``, ``celproj.render``, ...) still import, with a
+earlier flat layout (``celproj.mesh.readers``, ``celproj.render``, ...) still import, with a
 DeprecationWarning, for one release (:mod:`celproj._deprecated`).
 """
 from __future__ import annotations

@@ -16,7 +16,7 @@ Image conventions (shared with the emulated renderer): the image is the camera's
 ``ReadPixels``), its ray passes through the window point ``(vx + i + 0.5, vy + j + 0.5)``; the
 ray runs from the near to the far clipping plane along ``r = -towards_viewer()`` (model
 coordinates, unit length, so ray parameters are lengths in mesh units), and colours are
-premultiplied (associated) RGBA as :mod:`celproj.optical` defines them.
+premultiplied (associated) RGBA as :mod:`celproj.optics.optical` defines them.
 """
 from __future__ import annotations
 
@@ -60,7 +60,7 @@ EPS_DIR = 1e-13                # |n . r| below this: the face is parallel to the
 TIE_REL = 1e-12                # exit-face ties: within this times the cell's longest edge
 ENTRY_REL = 1e-12              # entry/exit overlap tolerance, times the mesh diagonal
 AMBIENT = 0.2                  # lit isosurfaces: default ambient and headlight colour, the
-HEADLIGHT = 0.8                # same as the emulated model's (celproj.models.iso)
+HEADLIGHT = 0.8                # same as the emulated model's (celproj.projection.models.iso)
 
 
 # ------------------------------------------------------------------ quadrature constants
@@ -974,12 +974,12 @@ def render_reference(mesh: TetMesh, camera: Camera, tf: TransferFunction | None 
     camera : Camera
         Orthographic (``Camera.orbit`` or any GL-style matrices with last rows (0, 0, 0, 1)).
     tf : TransferFunction
-        Colour and extinction per mesh unit (:mod:`celproj.transfer`); not needed for
+        Colour and extinction per mesh unit (:mod:`celproj.optics.transfer`); not needed for
         isosurfaces.
     model : OpticalModel or str
         ``"ea"`` / ``"emission_absorption"``, ``"emission_only"``, ``"absorption_only"``,
         ``"mip"``, ``"depth_cue"``, ``"iso"`` (flat) or ``"iso_lit"`` (with ``iso=`` the
-        iso-value(s)), or an instance of :mod:`celproj.optical`'s models.
+        iso-value(s)), or an instance of :mod:`celproj.optics.optical`'s models.
     iso : float or sequence of float, optional
         Iso-values when ``model`` is given by an isosurface name (default: the mid-range).
     lights : list of (direction (3,), colour (3,)), optional
@@ -1003,14 +1003,14 @@ def render_reference(mesh: TetMesh, camera: Camera, tf: TransferFunction | None 
     depth_reference : (3,) array_like, optional
         Depth cueing: the depth ``z`` of a point ``x`` is its eye distance ``-z_eye``
         (default), or, with a model-space point ``c`` given, ``(x - c) . r``: the distance
-        beyond the plane through ``c`` perpendicular to the rays (``celproj.models.depthcue``
+        beyond the plane through ``c`` perpendicular to the rays (``celproj.projection.models.depthcue``
         measures from the bounding-sphere centre).
     clamp_lighting : bool
         Clamp the lit isosurface light colour to [0, 1] (GL clamps the vertex program's
         primary colour).
     mip_mode : {"channel", "scalar"}
         Maximum intensity projection: per channel the largest TF colour met along the ray and
-        alpha the largest mapped scalar (``"channel"``, :mod:`celproj.optical`'s definition,
+        alpha the largest mapped scalar (``"channel"``, :mod:`celproj.optics.optical`'s definition,
         what MAX blending of the per-cell table values gives), or the TF colour of the
         largest scalar met (``"scalar"``); the same for a monotone TF.
     max_steps : int, optional

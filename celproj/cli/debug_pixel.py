@@ -1,6 +1,6 @@
 """``celproj debug-pixel``: the history of one pixel of a cell-projection render.
 
-It renders exactly as ``celproj render`` does (:class:`celproj.render.Renderer`), with a draw
+It renders exactly as ``celproj render`` does (:class:`celproj.projection.renderer.Renderer`), with a draw
 observer (:class:`PixelRecorder`, see :mod:`gpuemu.pipeline.observers`) attached to the
 render's context; observing changes nothing in the draws. For each fragment that reached the
 pixel it prints its cell and face, window depth, interpolated texture coordinates and
@@ -231,12 +231,12 @@ def _vertex_session(draw, positions, label=None):
 
 
 def pixel_history(x: int, y: int, mesh=None, *, trace: bool = True, **render_kw) -> PixelHistory:
-    """Render with ``render_kw`` (as :meth:`celproj.render.Renderer.render`) and return the
+    """Render with ``render_kw`` (as :meth:`celproj.projection.renderer.Renderer.render`) and return the
     history of window pixel (x, y).
 
     Raises
     ------
-    celproj.render.RenderError
+    celproj.errors.RenderError
         Bad render arguments, or a pixel outside the image.
     """
     from gpuemu.pipeline.observers import PASSED, outcome_name

@@ -202,7 +202,7 @@ def compute_connectivity(mesh: TetMesh, convention: str = "standard") -> Connect
     Parameters
     ----------
     mesh : TetMesh
-        Indices must be in range (see :func:`celproj.validate.validate`); negatively
+        Indices must be in range (see :func:`celproj.mesh.validate.validate`); negatively
         oriented cells still get outward normals.
     convention : {"standard", "seed"}
         Face numbering (module docstring).
@@ -220,7 +220,7 @@ def compute_connectivity(mesh: TetMesh, convention: str = "standard") -> Connect
     cells = mesh.cells
     m = cells.shape[0]
     if m and (cells.min() < 0 or cells.max() >= mesh.n_points):
-        raise MeshError("vertex index out of range; run celproj.validate.validate first")
+        raise MeshError("vertex index out of range; run celproj.mesh.validate.validate first")
     neighbor, nface = match_faces(cells, mesh.n_points, convention)
 
     normals = np.empty((m, 4, 3))

@@ -8,7 +8,7 @@
   with or without Fortran record markers; big- or little-endian, detected from the record
   markers where there are some, else from the sizes; data in another byte order than the
   header is an error), split into tetrahedra (5 or 6 per hexahedron, see
-  :mod:`celproj.generators`).
+  :mod:`celproj.mesh.generators`).
 - :func:`read_meshio`: ``.vtu``, ``.vtk``, ``.msh``, ``.xdmf`` ... through meshio (tetra cells;
   lower-dimensional cells such as boundary triangles are ignored; other volume cells are an
   error).
@@ -17,7 +17,7 @@
 
 All readers raise :class:`~celproj.mesh.MeshError` with the file name for malformed input and
 return meshes with positively oriented cells (the grid splitters orient silently, since the
-split is theirs; other readers leave orientation to :func:`celproj.validate.validate`).
+split is theirs; other readers leave orientation to :func:`celproj.mesh.validate.validate`).
 """
 from __future__ import annotations
 
@@ -57,7 +57,7 @@ def read_off(path, *, validate: bool = True) -> TetMesh:
     ----------
     path : str or Path
     validate : bool
-        Run :func:`celproj.validate.validate` (default) on the result.
+        Run :func:`celproj.mesh.validate.validate` (default) on the result.
 
     Returns
     -------
@@ -384,10 +384,10 @@ def read_plot3d(xyz_path, q_path=None, *, scalar: str | None = None, split: int 
     split : {5, 6}
         Tetrahedra per hexahedron.
     parity : {"auto", 0, 1}
-        Variant of the 5-split (:func:`celproj.generators.structured_tets`): ``"auto"`` avoids
+        Variant of the 5-split (:func:`celproj.mesh.generators.structured_tets`): ``"auto"`` avoids
         inverted tetrahedra at hexahedra folded at one corner where the other variant can.
     validate : bool
-        Run :func:`celproj.validate.validate` (default), as the other readers do: a flat grid
+        Run :func:`celproj.mesh.validate.validate` (default), as the other readers do: a flat grid
         (all cells of zero volume), folded cells and the rest are found there.
 
     Returns
@@ -431,8 +431,8 @@ def read_plot3d(xyz_path, q_path=None, *, scalar: str | None = None, split: int 
 
 def combustion_chamber_paths() -> tuple[Path, Path]:
     """Paths of the shipped ``combxyz.bin`` and ``combq.bin``."""
-    # Next to this module (works for editable and regular installs alike).
-    d = Path(__file__).resolve().parent / "data"
+    # In the celproj package (works for editable and regular installs alike).
+    d = Path(__file__).resolve().parent.parent / "data"        # celproj/data
     return d / "combxyz.bin", d / "combq.bin"
 
 
@@ -444,7 +444,7 @@ def load_combustion_chamber(scalar: str = "density", split: int = 5, parity="aut
     tetrahedra there. ``parity=0`` gives the variant with 4 folded faces.
     """
     xyz, q = combustion_chamber_paths()
-    # The shipped file is known good (tests/celproj/test_readers.py checks it): the default
+    # The shipped file is known good (tests/celproj/mesh/test_readers.py checks it): the default
     # scene does not pay validate's half second on every load.
     return read_plot3d(xyz, q, scalar=scalar, split=split, parity=parity, validate=False)
 
@@ -464,7 +464,7 @@ def read_meshio(path, *, scalar: str | None = None, validate: bool = True, file_
         Point field to render; default: the first scalar point field (vector fields give a
         ``<name>_magnitude`` field), or a zero field named ``"zero"`` when there is none.
     validate : bool
-        Run :func:`celproj.validate.validate`.
+        Run :func:`celproj.mesh.validate.validate`.
     file_format : str, optional
         Passed to meshio when the extension is ambiguous.
 

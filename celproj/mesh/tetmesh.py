@@ -54,7 +54,7 @@ class TetMesh:
     The arrays are not copied when they already have the right dtype and shape; treat a mesh
     as immutable (connectivity is cached on first use). Shapes are checked here; value rules
     (finite coordinates, indices in range, orientation, manifoldness) are checked by
-    :func:`celproj.validate.validate`.
+    :func:`celproj.mesh.validate.validate`.
     """
 
     points: np.ndarray
@@ -174,7 +174,7 @@ class TetMesh:
         return TetMesh(self.points, cells, self.scalars, self.point_data, self.scalar_name, self.name)
 
     def connectivity(self, convention: str = "standard"):
-        """Cached :class:`celproj.connectivity.Connectivity` of this mesh (see that module)."""
+        """Cached :class:`celproj.mesh.connectivity.Connectivity` of this mesh (see that module)."""
         key = ("conn", convention)
         if key not in self._cache:
             from .connectivity import compute_connectivity

@@ -179,7 +179,7 @@ def folded_faces(mesh: TetMesh, fold_tol: float = 1e-10) -> np.ndarray:
     Raises
     ------
     MeshError
-        For a non-manifold face (see :func:`celproj.connectivity.match_faces`).
+        For a non-manifold face (see :func:`celproj.mesh.connectivity.match_faces`).
     """
     neighbor, nface = match_faces(mesh.cells, mesh.n_points)
     return _folded_pairs(mesh.points, mesh.cells, neighbor, nface, fold_tol)

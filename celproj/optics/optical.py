@@ -2,7 +2,7 @@
 
 A ray segment through one cell has front scalar ``s_f``, back scalar ``s_b`` and length ``l``;
 the scalar is linear along it: ``s(x) = s_f + (s_b - s_f) x / l``, ``0 <= x <= l`` (x from the
-front). With a :class:`~celproj.transfer.TransferFunction` giving colour ``c(s)`` and
+front). With a :class:`~celproj.optics.transfer.TransferFunction` giving colour ``c(s)`` and
 extinction ``tau(s)`` (per mesh unit):
 
 =====================  =====================================================  ==============  =======

@@ -1,6 +1,6 @@
 """Pre-integration tables of the volume rendering integral of ray segments.
 
-A table holds the RGBA value (:mod:`celproj.optical`) of the segment ``(s_f, s_b, l)`` at
+A table holds the RGBA value (:mod:`celproj.optics.optical`) of the segment ``(s_f, s_b, l)`` at
 grid nodes
 
 - scalar axes: ``n_s`` nodes ``s_i = s_min + i (s_max - s_min) / (n_s - 1)`` covering the TF
@@ -15,7 +15,7 @@ table with texel centres on the nodes are ``(i + 0.5) / n`` (:meth:`texcoords`).
 Builds (``method=``):
 
 ``"exact"``
-    Every entry is :func:`celproj.optical.segment_integral` of its node: no approximation of
+    Every entry is :func:`celproj.optics.optical.segment_integral` of its node: no approximation of
     the attenuation inside the segment (piecewise-analytic optical depth and 8-point
     Gauss-Legendre on sub-pieces of optical depth 1/2, relative error < 1e-13); O(n_s^2)
     segment evaluations per length slice, each costing O(pieces) -- numerically robust for
@@ -188,7 +188,7 @@ def build_table(tf: TransferFunction | None, model="emission_absorption", *, n_s
     Parameters
     ----------
     tf : TransferFunction or None
-        None only for :class:`~celproj.optical.Isosurface`.
+        None only for :class:`~celproj.optics.optical.Isosurface`.
     model : OpticalModel or str
     n_s : int
         Nodes per scalar axis (e.g. 32 to 512).
@@ -284,7 +284,7 @@ def table_for_mesh(mesh, tf, model="emission_absorption", **kw) -> Preintegratio
 
 
 def table_error(table: PreintegrationTable, tf, n: int = 2000, seed: int = 0) -> dict:
-    """Error of table lookups against :func:`~celproj.optical.segment_integral` for ``n``
+    """Error of table lookups against :func:`~celproj.optics.optical.segment_integral` for ``n``
     random segments (scalars uniform in the table's range, lengths uniform in [0, l_max]).
 
     Returns

@@ -11,7 +11,7 @@ converts an opacity "per reference length" (what most GUIs show) to ``tau``; ``t
 multiplies all ``tau`` by ``k`` (to change the unit).
 
 Emission: by default the colour is *associated* with the extinction (emission density
-``c(s) tau(s)``, Engel et al. / the slides), see :mod:`celproj.optical`.
+``c(s) tau(s)``, Engel et al. / the slides), see :mod:`celproj.optics.optical`.
 
 ParaView colour-map presets (``.json``: a list of objects with ``"Name"``, ``"RGBPoints"``
 ``[x, r, g, b, ...]`` and optionally ``"Points"`` ``[x, opacity, midpoint, sharpness, ...]``)

@@ -258,7 +258,7 @@ def program_parameters(camera, thickness_range: float, invalid: float = 1000.0,
 
     Parameters
     ----------
-    camera : celproj.camera.Camera
+    camera : celproj.projection.camera.Camera
         Orthographic camera; ``c[0..3]`` get the rows of its modelview-projection matrix (what
         TrackMatrixNV(MODELVIEW_PROJECTION_NV, IDENTITY_NV) stores), ``c[12]`` its unit vector
         towards the viewer in model coordinates.

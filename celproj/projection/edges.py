@@ -127,7 +127,7 @@ def apply_edge_fix(vp_text: str, *, centred_min_texture: bool = True,
     # max(routed, V * flag) is V where the flag is set and the routed value elsewhere.
     last = dst if not centred_min_texture else f"{t}.xyz"
     lines = [
-        "# Edge fix (celproj/edges.py): invalid components constant over the face",
+        "# Edge fix (celproj/projection/edges.py): invalid components constant over the face",
         f"MUL {t}.xyz, R5.x, c[A0.x + 18];    # routed parameter, 0 in the other components",
         f"DP3 {d}.x, v[TEX1], c[12];          # n_out(G_0) . (-r)",
         f"DP3 {d}.y, v[TEX2], c[12];          # n_out(G_1) . (-r)",
@@ -211,7 +211,7 @@ def outward_normals(arrays) -> np.ndarray:
 
     Parameters
     ----------
-    arrays : celproj.attributes.CellProjectionArrays
+    arrays : celproj.projection.attributes.CellProjectionArrays
 
     Returns
     -------
@@ -273,7 +273,7 @@ def ray_segments(mesh, camera, width: int, height: int, cells=None):
     Parameters
     ----------
     mesh : celproj.mesh.TetMesh
-    camera : celproj.camera.Camera
+    camera : celproj.projection.camera.Camera
     width, height : int
     cells : array_like of int, optional
         Only these cells (default all; meant for small meshes: O(cells x pixels)).

@@ -64,7 +64,7 @@ class Ordering:
 
 
 def needs_ordering(model) -> bool:
-    """Whether an optical model (:mod:`celproj.optical`) needs a visibility order."""
+    """Whether an optical model (:mod:`celproj.optics.optical`) needs a visibility order."""
     from ..optics.optical import get_model
     return bool(get_model(model).needs_sorting)
 

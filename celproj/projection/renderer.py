@@ -605,7 +605,7 @@ def render(mesh=None, *, scalar: str | None = None, **kw) -> RenderResult:
         ``"reference"``: the exact float64 ray caster (:mod:`celproj.reference`).
     model : str
         ``"ea"``, ``"emission"``, ``"absorption"``, ``"mip"`` (and whatever
-        :mod:`celproj.models` registers, e.g. ``"iso"``).
+        :mod:`celproj.projection.models` registers, e.g. ``"iso"``).
     tf : TransferFunction, preset name or ParaView JSON, optional
     iso : sequence of float, optional
     lights : list of (direction (3,), colour (3,)), optional

@@ -7,7 +7,8 @@ auxiliary colour buffers, CopyTexSubImage2D as the render-to-texture, an occlusi
 (ARB_occlusion_query) for "whether any new intersection points have been computed", and the
 context's early depth test for rays that have left the mesh.
 
->>> from celproj import generators, raycast
+>>> from celproj import raycast
+>>> from celproj.mesh import generators
 >>> res = raycast.render_raycast(generators.box(3), size=(64, 64))   # doctest: +SKIP
 >>> res.stats["raycast"]["passes"]                                   # doctest: +SKIP
 
@@ -456,7 +457,7 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
     Parameters
     ----------
     mesh : TetMesh, path or None
-        None: the default scene (as :func:`celproj.render.render`).
+        None: the default scene (as :func:`celproj.projection.renderer.render`).
     camera : Camera, optional
         Orthographic or perspective matrices and the viewport (overrides size/view/zoom).
     size : (int, int) or "WxH"
@@ -470,7 +471,7 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
         Emission-absorption (the only model composited front to back here).
     table_size, length_size : int
         Pre-integration table nodes per scalar axis and along the length axis (powers of
-        two; ``celproj.preintegration.build_table``, nodes on the texel centres).
+        two; ``celproj.optics.preintegration.build_table``, nodes on the texel centres).
     table_format : {"rgba8", "float32"}
         Texture format of the table: RGBA8 as the 2002 hardware filtered 3D textures (the
         cell projection's), or RGBA_FLOAT32_ATI (filtered by the emulator; the cards of 2002
@@ -509,7 +510,7 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
 
     Returns
     -------
-    celproj.render.RenderResult
+    celproj.result.RenderResult
         ``pixels`` float32 (H, W, 4) premultiplied RGBA, row 0 at the bottom;
         ``stats["raycast"]``: passes, rendering passes, rays alive per pass, instructions
         executed per program, stop reason, re-entry rounds.
@@ -638,7 +639,7 @@ def render_for_path(renderer, *, size=(256, 256), model: str = "ea", tf=None, vi
 
     Returns
     -------
-    celproj.render.RenderResult
+    celproj.result.RenderResult
         With ``stats["counts"]`` also giving ``front_faces`` (boundary faces drawn in step 1)
         and ``fragments`` (fragments shaded), as the cell projection's summary prints them.
     """

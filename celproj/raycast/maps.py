@@ -7,7 +7,7 @@ Data (the report's Table 1), built once per mesh by :func:`encode_mesh`:
   ``t div W`` (the cell index "encoded in two texture coordinates"), face ``i`` on the third
   axis: vertices ``v_{t,i}``, face normals ``n_{t,i}``, neighbour data (``a_{t,i}`` over two
   components, ``f_{t,i}``), the linear scalar function ``(g_t, g^_t)``; faces in the seed
-  convention (vertex ``v_{t,i}`` lies in face ``i``; :mod:`celproj.connectivity`);
+  convention (vertex ``v_{t,i}`` lies in face ``i``; :mod:`celproj.mesh.connectivity`);
 * per-ray RECT textures of the window's size: ray origins ``e`` and directions ``r`` (constant
   per view), the entered cells ``(t_col, t_row, f, flag)``, two intersection-point maps
   ``(lambda, s, face, 0)`` (previous and new) and a copy of the accumulated colour.
@@ -151,7 +151,7 @@ def encode_mesh(mesh: TetMesh, cells_per_row: int | None = None,
                            f"{MAX_CELL_TEXTURE ** 2} cells)")
     conn = mesh.connectivity("seed")
     # Positions relative to the mesh centre and the scalar mapped to [0, 1] of s_range, in
-    # float64 before float32 (as celproj.attributes does for the cell projection): float32
+    # float64 before float32 (as celproj.projection.attributes does for the cell projection): float32
     # positions near 1e6 keep 0.0625, raw scalars 1 + 1e-9 s keep nothing of s.
     org = (np.asarray(mesh.bounds, np.float64).mean(axis=0) if origin is None else
            np.asarray(origin, np.float64).reshape(3))

@@ -1,7 +1,7 @@
 """Run-time accounting: which parts of the pipeline a render left out, and the time saved.
 
 Every render reports what it did not run in ``stats["left_out"]`` (:mod:`celproj.render`,
-:mod:`celproj.models`). The time saved by a left-out part is **measured** where the renderer
+:mod:`celproj.projection.models`). The time saved by a left-out part is **measured** where the renderer
 can force the part back on (``Renderer.render(force=...)``, which keeps the image bit for bit):
 the median time of the render with the part forced on minus the median time without, the same
 scene and settings, the renders interleaved in one run (method ``"forced"``). The difference is
@@ -16,7 +16,7 @@ left-out part (``left_out`` text)      measurement
 visibility sort                        forced: ``force=("sort",)`` computes the visibility
                                        order (and draws in mesh order, so the commutative
                                        blend rounds as before); also ``"isolated"``:
-                                       :func:`celproj.ordering.visibility_order` alone
+                                       :func:`celproj.projection.ordering.visibility_order` alone
 depth buffer                           forced: ``force=("depth_buffer",)``: a depth buffer
                                        is allocated and cleared, test ALWAYS, writes on
 lighting instructions                  forced: ``force=("lighting",)``: the lit program's
@@ -32,7 +32,7 @@ blending                               forced: ``force=("blending",)``: BlendFun
                                        per frame) and, as ``"forced-cold"``, with the table
                                        cache cleared before every render (what a new TF
                                        costs; not added to the total)
-pre-integration table (float path, or  isolated: :func:`celproj.preintegration.build_table`
+pre-integration table (float path, or  isolated: :func:`celproj.optics.preintegration.build_table`
 a model without a table)               of the render's TF at its table size (cache off);
                                        the renderer caches its table per TF and geometry,
                                        so this is saved once per TF, not per frame
@@ -67,7 +67,7 @@ def forced_savings(renderer, render_kwargs: dict, parts, *, repeats: int = 3,
 
     Parameters
     ----------
-    renderer : celproj.render.Renderer
+    renderer : celproj.projection.renderer.Renderer
     render_kwargs : dict
         The render's keyword arguments (without ``force``).
     parts : sequence of str
@@ -122,7 +122,7 @@ def time_saved(left_out, mesh, camera, tf=None, *, table_size: int = 64, repeats
         Table texels per axis.
     repeats : int
         Median of this many runs (forced renders: per variant).
-    renderer : celproj.render.Renderer, optional
+    renderer : celproj.projection.renderer.Renderer, optional
         With ``render_kwargs``: measure the forceable parts by forcing them on
         (:func:`forced_savings`); without, they are not measured.
     render_kwargs : dict, optional

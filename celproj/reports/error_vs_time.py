@@ -66,13 +66,13 @@ class Setting:
     size : int
         Image width = height in pixels.
     edge_fix : bool
-        The edge-artifact fix (:mod:`celproj.edges`).
+        The edge-artifact fix (:mod:`celproj.projection.edges`).
     passes : int or None
         Ray caster: the image after this many passes (None: run to completion).
     time_limit : float or None
         Ray caster: stop after this many seconds (timing dependent).
     model : str
-        Optical model (``celproj.models``; default ``"ea"``). The plot, the Pareto front and
+        Optical model (``celproj.projection.models``; default ``"ea"``). The plot, the Pareto front and
         the error targets are over the ``"ea"`` rows (the other models draw other images);
         the report lists the other models' rows in a table of their own.
     """
@@ -182,7 +182,7 @@ def full_sweep() -> list[Setting]:
 # ------------------------------------------------------------------------------ scene
 def load_scene(mesh):
     """The sweep's mesh: a TetMesh, a file, ``"chamber"`` (the default scene, 215,040 cells) or
-    ``"box:N"`` (:func:`celproj.generators.box` of ``N``; the short sweep's default is
+    ``"box:N"`` (:func:`celproj.mesh.generators.box` of ``N``; the short sweep's default is
     ``box:8``, 2,560 cells)."""
     from ..mesh.generators import box
     from ..mesh.tetmesh import TetMesh
@@ -308,7 +308,7 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
         Timed renders per setting (after one warm-up); the time is their median.
     view : (azimuth, elevation)
     tf : TransferFunction, optional
-        Default: :func:`celproj.render.default_tf` of the mesh for emission-absorption, and
+        Default: :func:`celproj.optics.transfer.default_tf` of the mesh for emission-absorption, and
         each other model's own default (MIP: the grey ramp; isosurfaces use no TF).
     reference_tol : float
         Error bound of the reference (:func:`celproj.reference.render_reference`).

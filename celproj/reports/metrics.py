@@ -2,7 +2,7 @@
 
 Both images are premultiplied (associated) RGBA in the same pixel order (``RenderResult.pixels``
 and :func:`celproj.reference.render_reference` both put row 0 at the bottom). Values are in
-[0, 1] for every model of :mod:`celproj.optical` (the reference does not clamp, the RGBA8
+[0, 1] for every model of :mod:`celproj.optics.optical` (the reference does not clamp, the RGBA8
 framebuffer does; the comparison takes both as they are, so a clamp that changes a value
 counts as error).
 

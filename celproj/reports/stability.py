@@ -5,7 +5,7 @@ transfer function, model, the property it checks and the bound); :func:`run_case
 case with each emulated path and the exact float64 reference and checks it;
 :func:`stability_report` writes the table (``stability.md``, ``stability.csv``) and a picture
 per case (``stability_<case>.png``: the reference and every path, and the error images).
-``tests/celproj/test_stability.py`` runs every case and asserts its property, so a
+``tests/celproj/reports/test_stability.py`` runs every case and asserts its property, so a
 regression fails CI.
 
 Properties checked for every case and path (:func:`check`):
@@ -101,7 +101,7 @@ class StabilityCase:
     camera : Camera
     tf : TransferFunction
     model : str
-        Optical model name (``celproj.models``).
+        Optical model name (``celproj.projection.models``).
     property : {"bound", "converges"}
         ``"bound"``: finite, bounded and within the error bound on every path;
         ``"converges"``: that, and the reference converging (module docstring).
@@ -112,7 +112,7 @@ class StabilityCase:
     max_bound : dict or None
         Path -> largest allowed maximum error (besides ``bound`` on ``metric``).
     render_options : dict
-        Extra keyword arguments of :meth:`celproj.render.Renderer.render`.
+        Extra keyword arguments of :meth:`celproj.projection.renderer.Renderer.render`.
     """
 
     name: str
@@ -419,7 +419,7 @@ def run_case(case: StabilityCase, paths=EMULATED_PATHS, *, reference_tol: float 
         (path -> float32 (H, W, 4)), ``stats`` (path -> render stats), ``figures`` (path ->
         :func:`error_figures` dict), ``checks`` (path -> :func:`check` dict), ``convergence``
         (dict or None), ``seconds`` (path -> render time), ``renderer`` (the
-        :class:`~celproj.render.Renderer` of the case's mesh).
+        :class:`~celproj.projection.renderer.Renderer` of the case's mesh).
     """
     from ..projection.renderer import Renderer
 

@@ -12,8 +12,8 @@ from pathlib import Path
 import numpy as np
 
 import celproj
-from celproj import generators
-from celproj.transfer import TransferFunction
+from celproj.mesh import generators
+from celproj.optics.transfer import TransferFunction
 from gpuemu import imageio
 
 OUT = Path(__file__).resolve().parent

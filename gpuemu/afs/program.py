@@ -126,7 +126,7 @@ class AtiFragmentShader:
         constants, env, local : dict, optional
             See :meth:`constant_values`.
         precision : {"float", "hardware"}
-            ``"hardware"`` quantises every register write, constant and color to 16-bit
+            ``"hardware"`` quantizes every register write, constant and color to 16-bit
             fixed point with 12 fraction bits (:func:`ops.quantize12`).
         engine : {"numpy", "numba"}
             Interpreter or compiled ALU kernels (bit-identical).

@@ -22,7 +22,7 @@ stage; their arithmetic is integer (exact), written once as source text that bot
 evaluate (the NumPy one on arrays), so the two cannot drift apart.
 
 Both do the same float32 operations in the same order, so they are bit-identical (tested).
-The order-independent tests (ownership, scissor, alpha) and the quantisation of the incoming
+The order-independent tests (ownership, scissor, alpha) and the quantization of the incoming
 colors and depths are shared NumPy code.
 """
 from __future__ import annotations

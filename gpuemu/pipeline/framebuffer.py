@@ -9,9 +9,9 @@ Storage is row-major with row 0 the bottom row (y = 0), like window coordinates;
   in and after every blend (FAITHFULNESS 83, 86).
 * ``color="float32"``: float32 components for exact paths. It clamps only where GL 1.4 does:
   incoming fragment colors, the blend result, the clear color and the constant colors to
-  [0, 1]; it never quantises.
+  [0, 1]; it never quantizes.
 * ``color="float_nv"``: NV_float_buffer's 32-bit floating-point RGBA buffer (FLOAT_RGBA32_NV):
-  fragment colors, the clear color and stored values are never clamped or quantised; the
+  fragment colors, the clear color and stored values are never clamped or quantized; the
   alpha test and blending do not apply to it (they are bypassed, as NV_float_buffer has
   them; see docs/ray_casting.md). It is the render target of multi-pass fragment programs.
 * auxiliary color buffers (``aux_buffers=n``, GL 1.4 section 4.2.1): ``AUX0 .. AUXn-1`` of the

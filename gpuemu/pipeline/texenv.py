@@ -5,7 +5,7 @@ Used for the texture units that no texture shader, register combiners or ATI fra
 takes over. All arithmetic is float32, in the order the spec's formulas are written; each
 texture function's result is clamped to [0, 1] (the spec's values are all in [0, 1]; ADD,
 ADD_SIGNED, SUBTRACT, DOT3 and the scales need the clamp). By default no intermediate
-quantisation is applied (the final 8-bit rounding happens in the per-fragment operations);
+quantization is applied (the final 8-bit rounding happens in the per-fragment operations);
 ``stage_bits=8`` rounds every unit's, the color sum's and the fog's result to 8 bits, as the
 2002 hardware's fixed-point texture environment did (the exact hardware precision is not
 documented; this is an approximation of it).

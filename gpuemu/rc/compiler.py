@@ -69,7 +69,7 @@ def lane_code(prog: ir.Program, hardware: bool, present: tuple = (),
     channels read of each supplied register in ``present`` (:data:`plan.REGISTER_INPUTS`
     names; an absent one reads as 0, fog alpha as 1); outputs ``out0`` .. ``out3``. Data
     argument ``consts``: float32 (num_stages + 1, 2, 4), the last row the global constants for
-    the final combiner. Register loads are clamped to [-1, 1] (and quantised in hardware
+    the final combiner. Register loads are clamped to [-1, 1] (and quantized in hardware
     precision) in the body.
     """
     P = prefix

@@ -48,13 +48,13 @@ def run_interpreter(prog: ir.Program, regs: dict, stage_consts: np.ndarray,
     prog : ir.Program
     regs : dict str -> float32 (4, n)
         Every slot of :data:`ir.REGISTER_SLOTS` except the constants, already clamped to
-        [-1, 1] (and quantised in hardware precision).
+        [-1, 1] (and quantized in hardware precision).
     stage_consts : float32 (num_stages, 2, 4)
         CONSTANT_COLOR0/1 as each general stage reads them.
     final_consts : float32 (2, 4)
         The global constants (the final combiner always reads these, FAITHFULNESS 60).
     hardware : bool
-        Quantise every register write with :func:`ops.quantize9`.
+        Quantize every register write with :func:`ops.quantize9`.
     plan : Plan or None
         Liveness; None computes every output (used when recording).
     trace : list or None

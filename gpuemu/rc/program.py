@@ -114,7 +114,7 @@ class RegisterCombiners:
 
     def load_registers(self, registers: dict, hardware: bool) -> dict:
         """The combiners' register load, as both engines do it: each given register
-        (name -> (N, 4) float) clamped to [0, 1] on load and, with ``hardware``, quantised to
+        (name -> (N, 4) float) clamped to [0, 1] on load and, with ``hardware``, quantized to
         the 9-bit register precision. Public for the debugger (gpuemu.debugger.trace).
 
         Returns
@@ -149,7 +149,7 @@ class RegisterCombiners:
             ``"tex3"``, ``"fog"`` (fog color, fog factor in alpha). Clamped to [-1, 1].
         precision : {"float", "hardware"}
             ``"float"``: the spec's arithmetic in float32. ``"hardware"``: every register
-            load and write quantised to NV2x's 9-bit k/255 (:func:`ops.quantize9`).
+            load and write quantized to NV2x's 9-bit k/255 (:func:`ops.quantize9`).
         engine : {"numpy", "numba"}
             The vectorised interpreter or the compiled kernel (bit-identical results).
         record : bool

@@ -314,7 +314,7 @@ def convert_pixels(data: np.ndarray, npix: int, format: int, type: int,
     missing R, G, B = 0, A = 1; luminance copied to R, G, B); clamp of each component to
     [0,1] if unsigned or [-1,1] if signed (3.8.1 as amended by NV_texture_shader; float
     internal formats are not clamped); selection by table 3.15; rounding to the component
-    precision (:func:`quantise`). Exception: BYTE (SHORT) data into an 8-bit (16-bit) signed
+    precision (:func:`quantize`). Exception: BYTE (SHORT) data into an 8-bit (16-bit) signed
     component is copied as the integer k itself, value k / 2^(b-1), as NVIDIA drivers did;
     the table 2.6 route would turn byte 0 into 1/128.
     """

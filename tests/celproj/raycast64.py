@@ -1,7 +1,7 @@
 """A small float64 ray integrator for the renderer's tests, independent of the renderer: the
 rays through the pixel centres of an orthographic camera, their intersection with every
 tetrahedron (from planes computed here), and the front-to-back composite of the segment
-values of celproj.optical.segment_integral (the shared float64 ground truth)."""
+values of celproj.optics.optical.segment_integral (the shared float64 ground truth)."""
 from __future__ import annotations
 
 import numpy as np

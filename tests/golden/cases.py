@@ -7,8 +7,9 @@ the test requires the recorded settings to equal these, so a standard always say
 was made.
 
 Renders: every path x optical model of ``celproj.render`` on a small shipped scene
-(``celproj.generators.box(3)``, 135 cells, radial field), 64x64, and the single tetrahedron
-(``celproj.generators.single_tetrahedron()``) with emission-absorption on every path. Listings: the slides'
+(``celproj.mesh.generators.box(3)``, 135 cells, radial field), 64x64, and the single
+tetrahedron (``celproj.mesh.generators.single_tetrahedron()``) with emission-absorption on every
+path. Listings: the slides'
 literal vertex-program listings run over a 64x64 sweep of their inputs, the ATI minimum
 listing, and the GeForce3 texture shader + combiners over a sweep of texture coordinates.
 Context scenes (``ctx_*``): GL command sequences through ``gpuemu.Context`` (points, lines,
@@ -28,7 +29,7 @@ ROOT = pathlib.Path(__file__).parents[2]
 PROG = ROOT / "programs" / "weiler2002"
 HERE = pathlib.Path(__file__).parent
 
-# 8-bit results: the engines are deterministic (bit-identical float32 before quantisation),
+# 8-bit results: the engines are deterministic (bit-identical float32 before quantization),
 # so any pixel one level off fails; hardfail names a large change at once in the message.
 EIGHT_BIT = Thresholds(fail=0.5 / 255, warn=0.5 / 255, failpercent=0.0, warnpercent=0.0,
                        hardfail=4.5 / 255)
@@ -43,6 +44,9 @@ MODELS = ("ea", "emission", "absorption", "mip")
 SIZE = 64
 
 
+# The keys are the scenes' labels in the standards' recorded settings (the generators' module
+# path when the standards were made): a label is data, compared with the standard's, so it
+# changes only when a standard is re-recorded.
 MESHES = {"celproj.generators.box(3)": lambda g: g.box(3),
           "celproj.generators.single_tetrahedron()": lambda g: g.single_tetrahedron()}
 

@@ -38,7 +38,7 @@ def test_immediate_triangle_and_readpixels_rows_bottom_to_top():
     assert (s.vertices, s.primitives, s.triangles, s.fragments, s.written) == (4, 1, 2, 32, 32)
 
 
-def test_rgba8_quantises_colors():
+def test_rgba8_quantizes_colors():
     ctx = Context(4, 4)
     _tri(ctx, ((-1, -1), (3, -1), (-1, 3)), color=(0.5, 0.2, 1.0, 1.0))
     px = ctx.ReadPixels(0, 0, 1, 1, gl.RGBA, gl.UNSIGNED_BYTE)

@@ -118,4 +118,4 @@ def test_min_texture_data_and_error_shrinks():
     # LINEAR: the edge clamp costs up to half a texel; the kink of min inside a texel less
     assert e8["max"] <= 0.5 / 8 + 1 / 255 and e32["max"] <= 0.5 / 32 + 1 / 255
     assert e32["max"] < e8["max"] and e32["mean"] < e8["mean"]
-    assert e8["max_interior"] > 1 / 255      # the kink error is real, not just quantisation
+    assert e8["max_interior"] > 1 / 255      # the kink error is real, not just quantization

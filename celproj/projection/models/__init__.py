@@ -1,7 +1,7 @@
 """Optical models of the cell-projection renderer, one small module each.
 
 A model module describes *what* a scene needs from the pipeline; the paths
-(:mod:`celproj.paths`) decide *how* their hardware does it. Each module registers a factory
+(:mod:`celproj.projection.paths`) decide *how* their hardware does it. Each module registers a factory
 with :func:`register`; the factory gets the render's :class:`ModelRequest` and returns a
 :class:`ModelSetup`. ``celproj.render`` and the ``--model`` option find models by name
 through :func:`model_setup`. docs/cell_projection.md, "How to add a model", walks through it.
@@ -85,7 +85,7 @@ class ModelRequest:
 
     Attributes
     ----------
-    tf : celproj.transfer.TransferFunction or None
+    tf : celproj.optics.transfer.TransferFunction or None
         Transfer function on the mesh's scalar (None when the user gave none: a model that
         needs one picks a default with :attr:`default_tf`).
     iso : tuple of float
@@ -105,7 +105,7 @@ class ModelRequest:
     default_tf : callable () -> TransferFunction
         The renderer's default transfer function for this mesh.
     origin : float64 (3,) or None
-        The origin the vertex arrays are relative to (``celproj.attributes.recentre_origin``);
+        The origin the vertex arrays are relative to (``celproj.projection.attributes.recentre_origin``);
         program parameters that hold model-space points subtract it (None: 0).
     """
 
@@ -132,7 +132,7 @@ class ModelSetup:
     ----------
     name : str
         Short name (``"ea"``, ``"emission"``...), as in ``--model``.
-    optical : celproj.optical.OpticalModel or None
+    optical : celproj.optics.optical.OpticalModel or None
         The model whose segment integral the table holds (None: no table).
     tf : TransferFunction or None
         The transfer function the table integrates.
@@ -142,7 +142,7 @@ class ModelSetup:
         Generated program text instead of a shipped one (e.g. a lighting block for any number
         of lights); wins over ``vertex_program``.
     parameters : dict int -> (4,) floats
-        Program parameters beyond the ones of ``celproj.attributes.program_parameters``.
+        Program parameters beyond the ones of ``celproj.projection.attributes.program_parameters``.
     table : {"3d", "2d", None}
         Pre-integration table: 3D in (s_back, s_front, l/D); 2D in (s_back, s_front) only,
         stored as a 3D texture of depth 1 so the same texture-shader stage reads it (the
@@ -152,7 +152,7 @@ class ModelSetup:
     segment : callable (sf, sb, l) -> float64 (..., 4), or None
         The RGBA of a ray segment (front scalar, back scalar in the TF's units, length in mesh
         units): fills the table, and the float path evaluates it per fragment instead of the
-        table. Default: :func:`celproj.optical.segment_integral` of ``optical``.
+        table. Default: :func:`celproj.optics.optical.segment_integral` of ``optical``.
     blend : Blend
     sort : bool
         Whether cells are drawn in visibility order (non-commutative blending).

@@ -8,7 +8,7 @@ weight ``w`` that falls linearly with the distance from the viewer:
   viewer (the program's ``c[12]``); ``d`` runs from ``+R`` (nearest) to ``-R`` (farthest).
 * ``w = clamp(A d + B, 0, 1)`` with ``A = (1 - w_far) / (2R)``, ``B = (1 + w_far) / 2``: 1 on
   the sphere's nearest point, ``w_far`` (option ``far_weight``, default 0.25) on its farthest.
-  In eye distance ``z`` this is GL's linear fog ramp :class:`celproj.optical.DepthCue` with
+  In eye distance ``z`` this is GL's linear fog ramp :class:`celproj.optics.optical.DepthCue` with
   ``near = z_c - R`` and ``far = near + 2R / (1 - w_far)`` (``z_c`` the centre's distance).
 
 Implementation: the vertex program (``programs/weiler2002/cellproj_depthcue.vp``) computes

@@ -52,7 +52,7 @@ class TableResources:
     precision : str
         ``"hardware"`` (8/9/12-bit steps of the card) or ``"float"``.
     edge_fix : bool
-        The edge-artifact fix is on (:mod:`celproj.edges`).
+        The edge-artifact fix is on (:mod:`celproj.projection.edges`).
     centred_length : bool
         The 3D table's length texels hold ``l_k = k D / (n_l - 1)`` (the edge fix's
         texel-centred length axis, GeForce3) instead of ``(k + 1/2) D / n_l``.

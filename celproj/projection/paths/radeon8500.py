@@ -11,7 +11,7 @@ get the shipped ``programs/weiler2002/cellproj_radeon8500.vp`` (``RCP R8.x``/``M
 before the routing); the models' own programs (depth cue, lit isosurfaces) get the same two
 instructions inserted by :func:`radeon_vertex_program` (``RCP R5.y``/``MUL R5.x``: the same
 float32 operations, so the same bits). Both keep the routing line ``MUL o[TEX0].xyz, R5.x,
-c[A0.x + 18];`` and the TEX3 line, so the edge fix (:func:`celproj.edges.apply_edge_fix`)
+c[A0.x + 18];`` and the TEX3 line, so the edge fix (:func:`celproj.projection.edges.apply_edge_fix`)
 rewrites either.
 """
 from __future__ import annotations
@@ -91,7 +91,7 @@ class Radeon8500Path:
             info["table"] = f"{gl.name(setup.table_format)} {res.n_s}x{res.n_s}x{texels.shape[0]}"
             # The edge fix's texel-centred length axis (t3.b = 1/(2 n_l)): the shipped
             # variant with one MAD instead of the MUL (= edges.centred_length_afs of the
-            # plain program; tests/celproj/test_edges.py checks that they agree).
+            # plain program; tests/celproj/projection/test_edges.py checks that they agree).
             afs_name = ("weiler2002/cellproj_radeon8500_edgefix.afs" if res.centred_length
                         else "weiler2002/cellproj_radeon8500.afs")
             info["fragment_shader"] = afs_name

@@ -44,7 +44,7 @@ def test_camera_round_trips_through_json(tmp_path):
 
 def test_perspective_cameras_load_and_say_so_malformed_ones_are_rejected():
     # glFrustum(-1, 1, -1, 1, 1, 3): a perspective camera file (the ray caster renders it;
-    # the orthographic-only renderers refuse it, tests/celproj/test_render.py).
+    # the orthographic-only renderers refuse it, tests/celproj/projection/test_renderer.py).
     persp = np.zeros((4, 4))
     persp[0, 0] = persp[1, 1] = 1.0
     persp[2, 2], persp[2, 3], persp[3, 2] = -2.0, -3.0, -1.0

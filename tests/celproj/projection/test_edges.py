@@ -1,4 +1,4 @@
-"""Edge artifacts (celproj.edges): the program rewrite and its attributes against float64
+"""Edge artifacts (celproj.projection.edges): the program rewrite and its attributes against float64
 geometry, and the artifacts reproduced and removed in renders (thickness per pixel against the
 exact ray length through a box; an isosurface hidden behind one showing through)."""
 import numpy as np

@@ -1,4 +1,4 @@
-"""Intensity depth cueing (celproj.models.depthcue): the vertex program's weight and renders of
+"""Intensity depth cueing (celproj.projection.models.depthcue): the vertex program's weight and renders of
 one tetrahedron with a constant field against float64 (entry depth and length per pixel)."""
 import numpy as np
 import pytest

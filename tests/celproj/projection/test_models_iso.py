@@ -1,4 +1,4 @@
-"""Opaque isosurfaces (celproj.models.iso) against float64 geometry written here: the table,
+"""Opaque isosurfaces (celproj.projection.models.iso) against float64 geometry written here: the table,
 the N-light vertex program, and renders of a single tetrahedron with a linear field (the
 isosurface is a plane) and of a box with s = x (the front-most iso-value is visible)."""
 import numpy as np
@@ -276,7 +276,7 @@ def test_box_front_most_iso_value_wins_the_depth_test(path, azimuth, visible):
     # s = x on [0, 1]^3; azimuth +90 looks from +x (the 0.6 surface is in front), -90 from -x.
     # Rays along the grid lines hit edges between two front faces of one cell, where the
     # slides' invalid-value trick gives a zero-length segment and the surface behind shows
-    # through (tests/celproj/test_edges.py); with the edge fix the image is exact.
+    # through (tests/celproj/projection/test_edges.py); with the edge fix the image is exact.
     mesh = generators.box(3, field=lambda x, y, z: x)
     cols = [(1.0, 0.0, 0.0), (0.0, 0.0, 1.0)]
     r = celproj.render(mesh, size=(40, 40), path=path, model="iso", iso=[0.3, 0.6],

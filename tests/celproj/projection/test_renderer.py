@@ -2,7 +2,7 @@
 
 Ground truth: tests/celproj/raycast64.py casts the pixel-centre rays in float64, intersects
 them with every tetrahedron (planes computed there) and composites
-celproj.optical.segment_integral per segment. Tolerances follow each path's documented
+celproj.optics.optical.segment_integral per segment. Tolerances follow each path's documented
 precision (docs/cell_projection.md, "Precision of each path"):
 
 * float: float32 vertex program, interpolation and blending; no table, no 8-bit steps.

@@ -331,7 +331,7 @@ def test_cell_layout_does_not_change_the_image(box, box_full):
     assert np.array_equal(res.pixels, box_full.pixels)
 
 
-def test_rgba8_table_error_is_bounded_by_its_quantisation(box, box_full, box_reference):
+def test_rgba8_table_error_is_bounded_by_its_quantization(box, box_full, box_reference):
     ref, st = box_reference
     res = run(box, table_format="rgba8")
     err = np.abs(res.pixels - ref).max(axis=-1)

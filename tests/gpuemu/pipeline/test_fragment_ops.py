@@ -106,7 +106,7 @@ def test_every_factor_pair_numpy_rgba8(sf):
         st.blend.set_func(sf, df)
         st.blend.set_color(0.3, 0.6, 0.2, 0.7)
         d = stored_values(fb, fb.color[0])
-        s = fb.decode_color(fb.encode_color(src)).astype(np.float64)  # quantised first
+        s = fb.decode_color(fb.encode_color(src)).astype(np.float64)  # quantized first
         c = np.asarray(st.blend.color, np.float64).astype(np.float32).astype(np.float64)
         apply_fragment_ops(fb, fr, src, st, engine="numpy")
         assert_rgba8_matches(fb.color[0], ref_blend(gl.FUNC_ADD, sf, df, s, d, c))
@@ -165,7 +165,7 @@ def test_min_max_ignore_factors(be, eq):
 
 
 @pytest.mark.parametrize("be", ENGINES)
-def test_colors_quantised_before_and_after_blending(be):
+def test_colors_quantized_before_and_after_blending(be):
     # src alpha 0.5 becomes 128/255 before blending: r = 1 * 128/255 -> 128,
     # b = 1 * (1 - 128/255) = 127/255 -> 127 (not 127.5 -> 128).
     fb = Framebuffer(1, 1)
@@ -190,7 +190,7 @@ def test_blend_disabled_writes_rounded_color():
     assert cnt.blended == 0 and cnt.color_writes == 2
 
 
-def test_float32_buffer_clamps_not_quantises():
+def test_float32_buffer_clamps_not_quantizes():
     fb = Framebuffer(1, 1, color="float32")
     st = FragmentOpsState()
     st.blend.enabled = True

@@ -1,4 +1,4 @@
-"""Framebuffer formats, quantisation, Clear and readback (GL 1.4 sections 2.10.1, 2.13.9,
+"""Framebuffer formats, quantization, Clear and readback (GL 1.4 sections 2.10.1, 2.13.9,
 4.2.3, 4.3.2)."""
 from __future__ import annotations
 
@@ -70,7 +70,7 @@ def test_clear_values_masks_and_scissor():
     assert (fb.depth == 0).all()
 
 
-def test_float32_clear_clamps_but_does_not_quantise():
+def test_float32_clear_clamps_but_does_not_quantize():
     fb = Framebuffer(2, 2, color="float32")
     fb.clear(clear=ClearState((0.3, 0.7, 0.1, 1.0), 1.0))
     assert (fb.color[..., 0] == np.float32(0.3)).all()

@@ -1,4 +1,4 @@
-"""RC Table 4 mappings, output clamping and the 9-bit quantiser, against float64 formulas."""
+"""RC Table 4 mappings, output clamping and the 9-bit quantizer, against float64 formulas."""
 import numpy as np
 import pytest
 

@@ -123,7 +123,7 @@ def test_inputs_clamped_to_minus_one_one():
 
 
 @pytest.mark.parametrize("engine", ["numpy", "numba"])
-def test_hardware_precision_quantises_register_writes(engine):
+def test_hardware_precision_quantizes_register_writes(engine):
     text = "!!RC1.0 { rgb { spare0 = tex0 * tex1; } } out.rgb = spare0; out.a = tex0;"
     t0, t1 = rows([0.3, 0.5, 0.7, 0.3]), rows([0.3, 0.5, 0.9, 0.0])
     f = run(text, {"tex0": t0, "tex1": t1}, engine=engine)

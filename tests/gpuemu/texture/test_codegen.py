@@ -1,5 +1,5 @@
 """Lookups printed for a static sampler state (gpuemu.texture.codegen) give the generic
-sampler's bits (kernels.sample) for every dimension, filter, wrap, weight quantisation and
+sampler's bits (kernels.sample) for every dimension, filter, wrap, weight quantization and
 texel storage, on random and edge coordinates and lambdas."""
 
 import numba

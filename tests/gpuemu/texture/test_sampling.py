@@ -219,7 +219,7 @@ class TestLinear:
                               [0.25, 0.75])
             assert got[lane] == pytest.approx(want, abs=2e-6)
 
-    def test_weight_quantisation(self):
+    def test_weight_quantization(self):
         t = tex1d([0, 255], gl.CLAMP_TO_EDGE, gl.LINEAR)
         s = F(0.4)  # u = 0.8, alpha = 0.3 (in float32)
         exact = look1d(t, [s])[0]

@@ -282,7 +282,7 @@ def _hypothesis_case():
         for lv in range(levels):
             lw, lh = max(w >> lv, 1), max(h >> lv, 1)
             bw, bh = lw + 2 * border, (lh + 2 * border if target != gl.TEXTURE_1D else 1)
-            # quantised depths so that R often ties with a stored value
+            # quantized depths so that R often ties with a stored value
             data = (rng.integers(0, 9, bw * bh) / 8.0).astype(np.float32)
             if target == gl.TEXTURE_1D:
                 t.tex_image_1d(target, lv, fmt, bw, border, gl.DEPTH_COMPONENT, gl.FLOAT, data)
