@@ -388,7 +388,3 @@ def main(argv=None) -> int:
         return int(_SUBCOMMANDS[args.command][1](args) or 0)
     parser.error(f"unknown command {args.command!r}")
     return 2
-
-
-if __name__ == "__main__":  # pragma: no cover
-    sys.exit(main())

@@ -12,7 +12,7 @@ import numpy as np
 from ..runtime.quantizers import quantize9, quantize9_scalar
 
 __all__ = [
-    "MAPPING_FUNCTIONS", "map_input", "output_clamp", "quantize9", "final_rgb",
+    "MAPPING_FUNCTIONS", "map_input", "output_clamp", "quantize9", "quantize9_scalar", "final_rgb",
     "color_sum", "mux_select", "load_clamp",
 ]
 
