@@ -1,12 +1,12 @@
 """A small float64 ray integrator for the renderer's tests, independent of the renderer: the
 rays through the pixel centres of an orthographic camera, their intersection with every
 tetrahedron (from planes computed here), and the front-to-back composite of the segment
-values of celproj.optical.segment_integral (the shared float64 ground truth)."""
+values of celproj.optics.optical.segment_integral (the shared float64 ground truth)."""
 from __future__ import annotations
 
 import numpy as np
 
-from celproj.optical import get_model, segment_integral
+from celproj.optics.optical import get_model, segment_integral
 
 
 def pixel_rays(cam):
@@ -105,7 +105,7 @@ def integrate(mesh, cam, tf, model="ea", background=(0, 0, 0, 0)):
 
 def edge_distance_px(mesh, cam):
     """(H, W) distance in pixels from each pixel centre to the nearest projected cell edge."""
-    from celproj.mesh import TET_EDGES
+    from celproj.mesh.tetmesh import TET_EDGES
 
     x0, y0, w, h = cam.viewport
     mvp = cam.projection @ cam.modelview
