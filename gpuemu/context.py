@@ -2617,8 +2617,6 @@ class Context(ArbFragmentProgramMixin):
             return "PolygonMode POINT / LINE"
         if two_side:
             return "two-sided colors"
-        if self._early_depth_applies(shader):
-            return "early depth test"
         if shader is not None and not callable(getattr(shader, "fused_stage", None)):
             return f"the fragment configuration {type(shader).__name__} has no fused_stage"
         return ""
@@ -2657,6 +2655,7 @@ class Context(ArbFragmentProgramMixin):
         bound = self._bound_textures()
         stage = self._fused_stage(shader, bound, vp_mode)
         lane = stage.lane
+        early = self._early_depth_applies(shader)
         for name in lane.inputs:
             if name == "front" or name in _fused.FRAGMENT_INPUTS:
                 continue
@@ -2695,7 +2694,8 @@ class Context(ArbFragmentProgramMixin):
             stage, key, fb.format, fb.depth_bits, reads, need_z, bool(in_shader),
             bool(offset and not in_shader), stipple is not None, scissor is not None,
             (at.func,) if alpha_on else None,
-            tuple(c for c in range(4) if f"fs{c}" in ops.inputs))
+            tuple(c for c in range(4) if f"fs{c}" in ops.inputs),
+            self.ops.depth.func if early else None)
         poff = self._polygon_offset(xw, yw, zw, tris) if offset else None
         vx, vy, vw, vh = self.viewport
         ts = raster.setup_triangles(xw[tris], yw[tris], self.width, self.height,
@@ -2716,15 +2716,28 @@ class Context(ArbFragmentProgramMixin):
                       "o_cc": cc, "o_lut": UNORM8_TO_FLOAT, "o_sbuf": sbuf, "o_sp": sp}
         t3 = time.perf_counter()
         sec["raster"] = t3 - t2
+        before = None
+        if early:
+            # the early test compares with the buffer before the draw (_early_depth_pass)
+            before = fb.depth.reshape(-1)
+            before = before.copy() if key[2] else before
         cnt = _fused.draw_triangles(plan, ops, fb, ts, tris, inv_w, zw, vattrs, poff, stipple,
-                                    scissor, aref, ops_values, front[prim])
+                                    scissor, aref, ops_values, front[prim],
+                                    depth_before=before)
         sec["fused"] = time.perf_counter() - t3
         st.engine = "fused"
         st.fragments = cnt["fragments"]
         if not st.fragments:
             self._finish_draw(st)           # as the staged path: no fragment, no counters
             return
-        fc = fo.FragmentCounters(fragments_in=cnt["fragments"],
+        early_killed = cnt["killed_early"]
+        shaded = cnt["fragments"] - early_killed
+        if not shaded:                      # as _fragment_stage when nothing survives
+            st.killed = early_killed
+            st.counters = {"early_depth_killed": early_killed, "shaded": 0, "passed": 0}
+            self._finish_draw(st)
+            return
+        fc = fo.FragmentCounters(fragments_in=shaded,
                                  killed_shader=cnt["killed_shader"],
                                  killed_scissor=cnt["killed_scissor"],
                                  killed_alpha=cnt["killed_alpha"],
@@ -2736,9 +2749,9 @@ class Context(ArbFragmentProgramMixin):
             fc.color_writes = fc.passed
             fc.blended = fc.passed if (key[3] is not None or key[6] is not None) else 0
         st.counters = fc.as_dict()
-        st.counters["early_depth_killed"] = 0
-        st.counters["shaded"] = cnt["fragments"]
-        st.killed = int(fc.fragments_in - fc.passed)
+        st.counters["early_depth_killed"] = early_killed
+        st.counters["shaded"] = shaded
+        st.killed = int(fc.fragments_in - fc.passed) + early_killed
         st.blended = int(fc.blended)
         st.written = int(fc.color_writes)
         self._finish_draw(st)

@@ -67,7 +67,8 @@ from . import ir, semantics
 from .interpreter import source_components
 
 __all__ = ["CompiledKernel", "compile_program", "generate_source", "lane_source", "LaneNames",
-           "LaneSource", "liveness", "cache_info", "clear_cache", "FORMAT_CODES", "expand_s"]
+           "LaneSource", "liveness", "cache_info", "clear_cache", "FORMAT_CODES", "EXPANSION",
+           "expand_s"]
 
 _XYZW = "xyzw"
 _CACHE = KernelCache()
@@ -79,6 +80,15 @@ FORMAT_CODES = {None: 0, "ALPHA": 1, "LUMINANCE": 2, "LUMINANCE_ALPHA": 3, "INTE
 
 ZERO = semantics.ZERO
 ONE = semantics.ONE
+
+
+#: The same mapping as a table: code -> four entries, each a component index of the lookup or
+#: the constant "ZERO" / "ONE" (the printed lookups of :func:`lane_source`'s ``lookups``, whose
+#: code is known when the lane is generated; ``test_compiler.py`` checks it against
+#: :func:`expand_s`).
+EXPANSION = {0: ("ZERO", "ZERO", "ZERO", "ONE"), 1: ("ZERO", "ZERO", "ZERO", 0),
+             2: (0, 0, 0, "ONE"), 3: (0, 0, 0, 1), 4: (0, 0, 0, 0), 5: (0, 1, 2, "ONE"),
+             6: (0, 1, 2, 3), 7: ("ZERO", "ZERO", "ZERO", "ZERO"), 8: (3, 3, 3, 3)}
 
 
 @numba.njit(fastmath=False, error_model="numpy", nogil=True)
@@ -210,9 +220,11 @@ class LaneNames:
     """Where one lane's inputs come from and where its results go (see the module docstring).
 
     Every field is a format string; the defaults are the ``"numba"`` engine's kernel.
+    ``attrib`` may also be a function ``(index, comp) -> expression`` whose expressions name
+    the enclosing kernel's own locals or constants (they are not data arguments).
     """
 
-    attrib: str = "A[{index}, i, {comp}]"
+    attrib: object = "A[{index}, i, {comp}]"
     param: str = "P[{index}, {comp}]"
     lod: str = "lam{unit}[i]"
     texture: tuple = ("tx{unit}", "lv{unit}", "ip{unit}", "fq{unit}", "fm{unit}")
@@ -267,7 +279,7 @@ def _expr(term, names: dict) -> str:
 
 
 def lane_source(program: ir.Program, names: LaneNames = LaneNames(),
-                inline_textures: bool = False) -> LaneSource:
+                inline_textures: bool = False, lookups: dict | None = None) -> LaneSource:
     """The code of one fragment of ``program`` (see the module docstring).
 
     Parameters
@@ -278,19 +290,36 @@ def lane_source(program: ir.Program, names: LaneNames = LaneNames(),
         Call :func:`gpuemu.texture.kernels.sample_inline` (inlined at Numba IR level: faster
         lookups, seconds more compile time per texture instruction) instead of the shared
         compiled :func:`~gpuemu.texture.kernels.sample`.
+    lookups : dict int -> (SamplerKey or None, int), optional
+        Texture units whose sampler state is known when the lane is generated: their lookups
+        are printed by :func:`gpuemu.texture.codegen.lookup_lane` (the same operations as
+        ``sample``) and the :data:`FORMAT_CODES` code is expanded statically
+        (:data:`EXPANSION`); ``(None, 0)`` is a unit without a usable texture ((0, 0, 0, 1),
+        nothing sampled). Such a unit's data arguments are the sampler's
+        ``<prefix>x<unit>_tx``, ``_lv``, ``_fp`` instead of the five of ``names.texture``.
+        The other units call ``sample``.
 
     Returns
     -------
     LaneSource
     """
+    from ..texture import codegen
+
     px = names.prefix
     body = []
     params_read = set()
     attribs_read = set()
     data = []
+    lookups = dict(lookups or {})
+    namespace = dict(_NAMESPACE)
+    if any(k is not None for k, _ in lookups.values()):
+        namespace.update(codegen.ENV)
+    printed_setup = []
+    printed = set()
 
     def need(name: str) -> None:
-        if name not in data:
+        # a template may name one of the lane's globals (ZERO, ...): not a data argument
+        if name not in data and name not in namespace:
             data.append(name)
 
     def base(src: ir.SrcReg, comp: int) -> str:
@@ -353,17 +382,39 @@ def lane_source(program: ir.Program, names: LaneNames = LaneNames(),
                 body.append(f"elif {px}bias > {mb}:")
                 body.append(f"    {px}bias = {mb}")
                 body.append(f"{lam} = {lam} + {px}bias")
-            tx, lv, ip, fq, fm = (t.format(unit=u) for t in names.texture)
-            for nm in (tx, lv, ip, fq, fm):
-                need(nm)
-            buf = f"{px}buf{u}"
-            fn = "sample_inline" if inline_textures else "sample"
-            body.append(f"if {fm} != 0:")
-            body.append(f"    {fn}({tx}, {lv}, {ip}, {fq}, {cs}, {ct}, {cr}, {lam}, {buf})")
-            body.append(f"    {px}q0, {px}q1, {px}q2, {px}q3 = expand({fm}, {buf}[0], {buf}[1], "
-                        f"{buf}[2], {buf}[3])")
-            body.append("else:")
-            body.append(f"    {px}q0, {px}q1, {px}q2, {px}q3 = ZERO, ZERO, ZERO, ONE")
+            if u in lookups:
+                skey, code = lookups[u]
+                expansion = EXPANSION[code if skey is not None else 0]
+                comps = [e for e in expansion if not isinstance(e, str)]
+                if skey is not None and comps:
+                    if max(comps) >= skey.ncomp:
+                        raise ValueError(f"texture unit {u}: format code {code} reads "
+                                         f"component {max(comps)} of a {skey.ncomp}-component "
+                                         "texture")
+                    P = f"{px}x{u}_"
+                    outs = [f"{px}b{c}" for c in range(skey.ncomp)]
+                    st_, lk, lk_args = codegen.lookup_lane(skey, P, cs, ct, cr, lam, outs)
+                    if u not in printed:
+                        printed.add(u)
+                        printed_setup.extend(st_)
+                        for nm in lk_args:
+                            need(nm)
+                    body.extend(lk)
+                for c in range(4):
+                    e = expansion[c]
+                    body.append(f"{px}q{c} = {e if isinstance(e, str) else f'{px}b{e}'}")
+            else:
+                tx, lv, ip, fq, fm = (t.format(unit=u) for t in names.texture)
+                for nm in (tx, lv, ip, fq, fm):
+                    need(nm)
+                buf = f"{px}buf{u}"
+                fn = "sample_inline" if inline_textures else "sample"
+                body.append(f"if {fm} != 0:")
+                body.append(f"    {fn}({tx}, {lv}, {ip}, {fq}, {cs}, {ct}, {cr}, {lam}, {buf})")
+                body.append(f"    {px}q0, {px}q1, {px}q2, {px}q3 = expand({fm}, {buf}[0], "
+                            f"{buf}[1], {buf}[2], {buf}[3])")
+                body.append("else:")
+                body.append(f"    {px}q0, {px}q1, {px}q2, {px}q3 = ZERO, ZERO, ZERO, ONE")
             res = {c: f"{px}q{c}" for c in want}
         else:
             terms = semantics.terms_for(ins, want)
@@ -396,9 +447,13 @@ def lane_source(program: ir.Program, names: LaneNames = LaneNames(),
         for c in range(4):
             lines.append(f"{tmpl.format(comp=_XYZW[c])} = ZERO")
     for idx, c in sorted(attribs_read):
-        for nm in sorted(_names_in(names.attrib, names.lane, index=idx, comp=c)):
-            need(nm)
-        lines.append(f"{px}a{idx}_{_XYZW[c]} = {names.attrib.format(index=idx, comp=c)}")
+        if callable(names.attrib):
+            expr = names.attrib(idx, c)
+        else:
+            for nm in sorted(_names_in(names.attrib, names.lane, index=idx, comp=c)):
+                need(nm)
+            expr = names.attrib.format(index=idx, comp=c)
+        lines.append(f"{px}a{idx}_{_XYZW[c]} = {expr}")
     lines += body
     setup = []
     for idx, c in sorted(params_read):
@@ -406,8 +461,10 @@ def lane_source(program: ir.Program, names: LaneNames = LaneNames(),
             need(nm)
         setup.append(f"{px}p{idx}_{_XYZW[c]} = {names.param.format(index=idx, comp=c)}")
     for u in units:
-        setup.append(f"{px}buf{u} = np.zeros(4, dtype=np.float32)")
-    return LaneSource(lines, _NAMESPACE, data, setup, units, program.writes_depth)
+        if u not in lookups:
+            setup.append(f"{px}buf{u} = np.zeros(4, dtype=np.float32)")
+    setup += printed_setup
+    return LaneSource(lines, namespace, data, setup, units, program.writes_depth)
 
 
 def generate_source(program: ir.Program, inline_textures: bool = False) -> tuple:

@@ -650,3 +650,11 @@ class BoundFragmentProgram:
         return self.program.shade(frags, textures, engine=self.engine, env=self.env,
                                   local=self.local, state=self.state,
                                   clamp_color=self.clamp_color)
+
+    def fused_stage(self, textures):
+        """This program with the parameters and ``textures`` of the draw as a fused fragment
+        stage (:func:`gpuemu.pipeline.arbfp_stage.fused_stage`): the same bits as
+        :meth:`shade`. Raises :class:`gpuemu.pipeline.fused.Unsupported` where the draw must
+        run staged."""
+        from ..pipeline.arbfp_stage import fused_stage
+        return fused_stage(self, textures)

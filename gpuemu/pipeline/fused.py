@@ -157,12 +157,14 @@ class DrawPlan:
     scissor: bool
     alpha_test: tuple | None          # (func,) or None
     encode: tuple                     # components of the fragment colour the ops read
+    early_depth: int | None = None    # depth func of an early depth test, or None
 
     def key(self) -> tuple:
         return (self.stage.lane.key, self.ops_key, self.color_format, self.depth_bits,
                 tuple(sorted((k, tuple(v)) for k, v in self.reads.items())), self.need_z,
                 self.z_offset_in_shader, self.ops_offset, self.stipple, self.scissor,
-                self.alpha_test, self.encode)
+                self.alpha_test, self.encode) + \
+            ((("early depth", self.early_depth),) if self.early_depth is not None else ())
 
 
 _CMP = {gl.LESS: "<", gl.LEQUAL: "<=", gl.EQUAL: "==", gl.GEQUAL: ">=", gl.GREATER: ">",
@@ -170,7 +172,7 @@ _CMP = {gl.LESS: "<", gl.LEQUAL: "<=", gl.EQUAL: "==", gl.GEQUAL: ">=", gl.GREAT
 
 #: Counter slots of the fused kernel's ``cnt`` row: the ordered stage's five, then these.
 _COUNTERS = ("killed_depth", "depth_writes", "passed", "killed_stencil", "stencil_writes",
-             "fragments", "killed_shader", "killed_scissor", "killed_alpha")
+             "fragments", "killed_shader", "killed_scissor", "killed_alpha", "killed_early")
 
 
 def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
@@ -180,6 +182,9 @@ def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
     fixed = ["tiles", "ptr", "tri", "ntx", "width", "height", "X", "Y", "EX", "EY", "BI",
              "AREA", "I0", "I1", "J0", "J1", "one", "half", "tris", "invw", "zw", "poff",
              "stip", "scbox", "aref", "FRONT", "cnt"]
+    early = plan.early_depth
+    if early is not None:
+        fixed.append("dsnap")                  # the depth buffer as it was before the draw
     vattr = [f"V_{name}" for name in sorted(reads)]
     # the ordered stage's counters go to this thread's row of cnt, not to its counts array
     data = list(dict.fromkeys(list(stage.args) + [a for a in ops.args
@@ -188,6 +193,8 @@ def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
     L += indent(stage.setup, 1)
     L += indent(ops.setup, 1)
     L += ["    n_frag = 0", "    n_kshader = 0", "    n_kscissor = 0", "    n_kalpha = 0"]
+    if early is not None:
+        L += ["    n_kearly = 0"]
     if plan.scissor:
         L += ["    sx0 = scbox[0]", "    sy0 = scbox[1]", "    sx1 = scbox[0] + scbox[2]",
               "    sy1 = scbox[1] + scbox[3]"]
@@ -251,6 +258,25 @@ def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
               "if zo < 0.0:", "    zo = 0.0", "elif zo > 1.0:", "    zo = 1.0",
               "frag_z = np.float32(zo)"]
     F += ["frag_x = ii", "frag_y = jj", "front = FRONT[t]" if "front" in stage.inputs else "pass"]
+    zsrc = "frag_depth" if "frag_depth" in stage.outputs else "frag_z"
+    scale = float((1 << plan.depth_bits) - 1)
+
+    def quantised_depth(with_offset: bool) -> list:
+        Q = [f"zq = np.float64({zsrc}) + po" if with_offset else f"zq = np.float64({zsrc})"]
+        return Q + ["if not zq > 0.0:", "    zq = 0.0", "elif zq > 1.0:", "    zq = 1.0",
+                    f"fz = np.uint32(np.floor(zq * {scale!r} + 0.5))"]
+
+    if early is not None:
+        # The context's early depth test (a configuration that does not replace the depth, a
+        # monotone function, no offset, no stencil): against the buffer before the draw,
+        # before shading; the per-fragment operations test the survivors again in order.
+        if zsrc != "frag_z" or plan.ops_offset or plan.z_offset_in_shader:
+            raise ValueError("an early depth test needs the rasterized depth")
+        F += ["p = jj * width + ii"] + quantised_depth(False)
+        if early == gl.NEVER:
+            F += ["n_kearly += 1", "continue"]
+        else:
+            F += [f"if not (fz {_CMP[early]} dsnap[p]):", "    n_kearly += 1", "    continue"]
     F += list(stage.body)
     if "keep" in stage.outputs:
         F += ["if not keep:", "    n_kshader += 1", "    continue"]
@@ -273,15 +299,8 @@ def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
             F += ["n_kalpha += 1", "continue"]
         elif func != gl.ALWAYS:
             F += [f"if not (fs3 {_CMP[func]} aref):", "    n_kalpha += 1", "    continue"]
-    zsrc = "frag_depth" if "frag_depth" in stage.outputs else "frag_z"
-    if "fz" in ops.inputs:
-        scale = float((1 << plan.depth_bits) - 1)
-        if plan.ops_offset:
-            F += [f"zq = np.float64({zsrc}) + po"]
-        else:
-            F += [f"zq = np.float64({zsrc})"]
-        F += ["if not zq > 0.0:", "    zq = 0.0", "elif zq > 1.0:", "    zq = 1.0",
-              f"fz = np.uint32(np.floor(zq * {scale!r} + 0.5))"]
+    if "fz" in ops.inputs and early is None:
+        F += quantised_depth(plan.ops_offset)
     F += list(ops.body)
     T += indent(F, 2)
     L += indent(T, 3)
@@ -290,6 +309,8 @@ def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
           for i, c in enumerate(("killed", "dwrites", "passed", "skilled", "swrites"))]
     L += ["    cnt[5] += n_frag", "    cnt[6] += n_kshader", "    cnt[7] += n_kscissor",
           "    cnt[8] += n_kalpha"]
+    if early is not None:
+        L += ["    cnt[9] += n_kearly"]
     return "\n".join(L) + "\n", vattr + data
 
 
@@ -341,7 +362,7 @@ def _tile_groups(ptr: np.ndarray, threads: int) -> list:
 
 def draw_triangles(plan: DrawPlan, ops: LaneCode, fb, ts, tris, inv_w, zw, vattrs: dict,
                    poff, stipple, scissor_box, alpha_ref, ops_values: dict, front,
-                   threads: int | None = None) -> dict:
+                   threads: int | None = None, depth_before=None) -> dict:
     """Run one fused draw into ``fb``; returns the counters (:data:`_COUNTERS` names).
 
     Parameters
@@ -365,6 +386,9 @@ def draw_triangles(plan: DrawPlan, ops: LaneCode, fb, ts, tris, inv_w, zw, vattr
         Values of the ordered stage's data arguments (``cbuf``, ``dbuf``, ...).
     front : bool (T,)
         The triangle's primitive faces front.
+    depth_before : uint32 (H * W,), optional
+        The depth buffer as it was before the draw (what the early depth test of a plan with
+        ``early_depth`` compares with; the buffer itself where the draw does not write it).
     """
     ptr, tri_list, ntx = bin_triangles(ts, fb.width, fb.height)
     fn, data_args = _kernel(plan, ops)
@@ -385,11 +409,12 @@ def draw_triangles(plan: DrawPlan, ops: LaneCode, fb, ts, tris, inv_w, zw, vattr
         alpha_ref = np.uint8(0) if plan.color_format == "rgba8" else np.float32(0)
     tris = np.ascontiguousarray(tris, np.int64)
     front = np.ascontiguousarray(front, np.bool_)
+    extra = [] if plan.early_depth is None else [depth_before]
 
     def run(g):
         fn(groups[g], ptr, tri_list, ntx, fb.width, fb.height, ts.X, ts.Y, ts.ex, ts.ey,
            ts.bias, ts.area, ts.i0, ts.i1, ts.j0, ts.j1, ts.one, ts.half, tris, tri_invw,
-           zw_, po, stip, box, alpha_ref, front, cnt[g], *data)
+           zw_, po, stip, box, alpha_ref, front, cnt[g], *extra, *data)
 
     if len(groups) == 1:
         run(0)
