@@ -66,13 +66,13 @@ class Setting:
     size : int
         Image width = height in pixels.
     edge_fix : bool
-        The edge-artifact fix (:mod:`celproj.edges`).
+        The edge-artifact fix (:mod:`celproj.projection.edges`).
     passes : int or None
         Ray caster: the image after this many passes (None: run to completion).
     time_limit : float or None
         Ray caster: stop after this many seconds (timing dependent).
     model : str
-        Optical model (``celproj.models``; default ``"ea"``). The plot, the Pareto front and
+        Optical model (``celproj.projection.models``; default ``"ea"``). The plot, the Pareto front and
         the error targets are over the ``"ea"`` rows (the other models draw other images);
         the report lists the other models' rows in a table of their own.
     """
@@ -182,11 +182,11 @@ def full_sweep() -> list[Setting]:
 # ------------------------------------------------------------------------------ scene
 def load_scene(mesh):
     """The sweep's mesh: a TetMesh, a file, ``"chamber"`` (the default scene, 215,040 cells) or
-    ``"box:N"`` (:func:`celproj.generators.box` of ``N``; the short sweep's default is
+    ``"box:N"`` (:func:`celproj.mesh.generators.box` of ``N``; the short sweep's default is
     ``box:8``, 2,560 cells)."""
-    from ..generators import box
-    from ..mesh import TetMesh
-    from ..render import load_mesh
+    from ..mesh.generators import box
+    from ..mesh.tetmesh import TetMesh
+    from ..mesh.load import load_mesh
 
     if isinstance(mesh, TetMesh):
         return mesh
@@ -196,7 +196,7 @@ def load_scene(mesh):
         try:
             n = int(mesh[4:])
         except ValueError:
-            from ..render import RenderError
+            from ..errors import RenderError
             raise RenderError(f"box:N wants an integer N, got {mesh!r}") from None
         return box(n)
     return load_mesh(mesh)
@@ -243,7 +243,7 @@ def _render_emulated(renderer, s: Setting, camera, tf, repeats):
 def _render_raycast(mesh, group, camera, tf, repeats, encoded):
     """All settings of one ray-caster group (same size and table): images after the requested
     pass counts from one frame (``on_pass``), the complete frame, and each time limit."""
-    from ..raycast import render_raycast
+    from ..raycast.caster import render_raycast
 
     ks = sorted({s.passes for s in group if s.passes is not None})
     tbl = group[0].table_size
@@ -308,7 +308,7 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
         Timed renders per setting (after one warm-up); the time is their median.
     view : (azimuth, elevation)
     tf : TransferFunction, optional
-        Default: :func:`celproj.render.default_tf` of the mesh for emission-absorption, and
+        Default: :func:`celproj.optics.transfer.default_tf` of the mesh for emission-absorption, and
         each other model's own default (MIP: the grey ramp; isosurfaces use no TF).
     reference_tol : float
         Error bound of the reference (:func:`celproj.reference.render_reference`).
@@ -322,8 +322,9 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
     list of dict
         One row per setting (the keys of :data:`CSV_COLUMNS`).
     """
-    from ..camera import Camera
-    from ..render import Renderer, default_tf
+    from ..projection.camera import Camera
+    from ..projection.renderer import Renderer
+    from ..optics.transfer import default_tf
     from .accounting import describe, time_saved, total_saved
 
     m = load_scene(mesh)
@@ -371,7 +372,7 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
                 f"({time.perf_counter() - t0:.1f} s with repeats)")
     for (size, _tbl), group in ray_groups.items():
         if encoded is None:
-            from ..raycast import encode_mesh
+            from ..raycast.maps import encode_mesh
             encoded = encode_mesh(m)
         outputs.update(_render_raycast(m, group, camera_for(size), tf, repeats, encoded))
         if log:
