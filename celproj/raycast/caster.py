@@ -208,7 +208,8 @@ class Frame:
         # The float render target (NV_float_buffer) keeps result.color unclamped: the [0, 1]
         # clamp of ARB_fragment_program 3.11.4.4 is the fixed-point buffers' conversion. None
         # of the programs writes result.depth, so the context may test depth before shading.
-        # the programs' own (staged) kernels: Numba's behind the fused engine
+        # the programs' staged kernels (Numba's behind the fused engine, which runs each
+        # program as a lane of its routine: BoundFragmentProgram.fused_stage)
         self.shaders = {k: fp.bind(env=env, engine="numba" if engine == "fused" else engine,
                                    clamp_color=False) for k, fp in programs.items()}
         self.n_instr = {k: len(fp.program.instructions) for k, fp in programs.items()}
@@ -612,6 +613,8 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
                     "instructions_total": int(sum(frame.instr.values())),
                     "program_instructions": dict(frame.n_instr),
                     "convex": tex.convex, "rays": ended},
+        # which engine drew (fused, or staged with the reason), draws per engine
+        "engines": dict(ctx.engine_draws),
         "times": {k: round(v, 6) for k, v in times.items()},
         "left_out": [] if reentry or tex.convex else
         ["re-entry of rays into the non-convex mesh (reentry=False)"],

@@ -72,7 +72,7 @@ def fused_stage(bound, textures):
     """
     from ..arbfp import compiler, interpreter
     from ..arbfp import semantics
-    from ..arbfp.program import _lod_matters, resolve_params, state_vector
+    from ..arbfp.params import lod_matters, resolve_params, state_vector
     from ..texture.codegen import sampler_key
     from .fused import FusedStage, Unsupported
 
@@ -93,7 +93,7 @@ def fused_stage(bound, textures):
         if tex is None:
             lookups[u] = (None, 0)            # (0, 0, 0, 1), nothing sampled
             continue
-        if _lod_matters(tex) and not (getattr(tex, "rect", False) or
+        if lod_matters(tex) and not (getattr(tex, "rect", False) or
                                       getattr(tex, "cube", False)):
             raise Unsupported(f"ARB fragment program: texture image unit {u} needs lambda "
                               "from the rasterizer's derivatives (mipmapped, or minification "

@@ -226,3 +226,101 @@ def test_fallback_is_reported():
     st_ = ctx.draw(gl.TRIANGLES, np.array([[-1, -1], [1, -1], [0, 1]], np.float32))
     assert st_.engine == "fused" and st_.fallback == ""
     assert ctx.engine_draws == {"numba (PolygonMode POINT / LINE)": 1, "fused": 1}
+
+
+# ------------------------------------------------------------------ ARB fragment programs
+def _arb_scene(engine, text, seed, n_tris, w, h, color, lod=False):
+    from .arbfp._textures import mipmapped_2d, unit_textures
+    from .arbfp.strategies import UNIT_TARGETS
+
+    rng = np.random.default_rng(seed)
+    ctx = Context(w, h, color=color, depth=True, engine=engine, strict=True)
+    ctx.ClearColor(0.1, 0.2, 0.3, 0.4)
+    ctx.Clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT)
+    ctx.Enable(gl.DEPTH_TEST)
+    texs = unit_textures()
+    if lod:
+        texs[4] = mipmapped_2d()            # lambda from the derivatives: runs staged
+    else:
+        for t in texs.values():             # no mipmap, one filter: lambda does not matter
+            t.tex_parameter(gl.TEXTURE_MAG_FILTER, t.min_filter)
+    targets = {u: getattr(gl, f"TEXTURE_{UNIT_TARGETS[u]}" if UNIT_TARGETS[u] != "CUBE"
+                          else "TEXTURE_CUBE_MAP") for u in UNIT_TARGETS}
+    targets[4] = gl.TEXTURE_2D
+    for u, tex in texs.items():
+        name = int(ctx.GenTextures(1)[0])
+        ctx.ActiveTexture(gl.TEXTURE0 + u)
+        ctx.BindTexture(targets[u], name)
+        ctx.textures[name] = tex
+    ctx.ActiveTexture(gl.TEXTURE0)
+    pid = int(ctx.GenProgramsARB(1)[0])
+    ctx.BindProgramARB(gl.FRAGMENT_PROGRAM_ARB, pid)
+    ctx.ProgramStringARB(gl.FRAGMENT_PROGRAM_ARB, gl.PROGRAM_FORMAT_ASCII_ARB, len(text), text)
+    for i in range(8):
+        ctx.ProgramEnvParameter4fvARB(gl.FRAGMENT_PROGRAM_ARB, i, rng.uniform(-2, 2, 4))
+        ctx.ProgramLocalParameter4fvARB(gl.FRAGMENT_PROGRAM_ARB, i, rng.uniform(-2, 2, 4))
+    ctx.Enable(gl.FRAGMENT_PROGRAM_ARB)
+    n = 3 * n_tris
+    pos = rng.uniform(-1.3, 1.3, (n, 4)).astype(np.float32)
+    pos[:, 3] = rng.uniform(0.4, 2.0, n)
+    pos[:, 2] = rng.uniform(-1.2, 1.2, n) * pos[:, 3]
+    tc = {u: rng.uniform(-0.5, 1.5, (n, 4)).astype(np.float32) for u in range(5)}
+    stats = [ctx.draw(gl.TRIANGLES, pos, color=rng.uniform(-0.3, 1.3, (n, 4)).astype(np.float32),
+                      secondary_color=rng.uniform(0, 1, (n, 4)).astype(np.float32),
+                      fog_coord=rng.uniform(-1, 4, n).astype(np.float32), texcoord=tc)]
+    return ctx.framebuffer, stats
+
+
+TEX_PROGRAM = """!!ARBfp1.0
+TEMP a, b;
+TEX a, fragment.texcoord[0], texture[0], 2D;
+TXP b, fragment.texcoord[1], texture[1], 3D;
+MAD a, a, b.x, fragment.color;
+LRP a, b.w, a, fragment.color.secondary;
+TEX b, fragment.texcoord[2], texture[2], 1D;
+MUL result.color, a, b.w;
+END
+"""
+LOD_PROGRAM = """!!ARBfp1.0
+TEMP a;
+TXB a, fragment.texcoord[4], texture[4], 2D;
+MUL result.color, a, fragment.color;
+END
+"""
+
+
+@pytest.mark.parametrize("color", ["rgba8", "float32"])
+def test_arb_fragment_program_with_textures(color):
+    a, sa = _arb_scene("numba", TEX_PROGRAM, 3, 30, 40, 36, color)
+    b, sb = _arb_scene("fused", TEX_PROGRAM, 3, 30, 40, 36, color)
+    assert sb[0].engine == "fused", sb[0].fallback
+    assert sa[0].fragments > 100
+    assert same_bits(a.color, b.color) and same_bits(a.depth, b.depth)
+    assert sa[0].counters == sb[0].counters
+
+
+def test_arb_fragment_program_needing_lambda_runs_staged_and_says_why():
+    a, sa = _arb_scene("numba", LOD_PROGRAM, 4, 20, 32, 30, "rgba8", lod=True)
+    b, sb = _arb_scene("fused", LOD_PROGRAM, 4, 20, 32, 30, "rgba8", lod=True)
+    assert sb[0].engine == "numba" and "lambda" in sb[0].fallback
+    assert same_bits(a.color, b.color) and sa[0].fragments > 100
+
+
+@settings(max_examples=30, deadline=None, derandomize=True,
+          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+@given(data=st.data(), seed=st.integers(0, 2 ** 16), n_tris=st.integers(1, 12))
+def test_generated_arb_fragment_programs(data, seed, n_tris):
+    from gpuemu.arbfp.formatter import format_program
+
+    from .arbfp.strategies import programs
+
+    text = format_program(data.draw(programs(tex=True)))
+    a, sa = _arb_scene("numba", text, seed, n_tris, 17, 13, "float32")
+    b, sb = _arb_scene("fused", text, seed, n_tris, 17, 13, "float32")
+    assert same_bits(a.color, b.color), text
+    assert same_bits(a.depth, b.depth), text
+    for x, y in zip(sa, sb):
+        # only the cube-map unit, which has no complete texture, sends a program staged
+        assert y.engine == "fused" or not y.fragments or \
+            "texture image unit 3" in y.fallback, (text, y.fallback)
+        assert x.fragments == y.fragments and x.counters == y.counters, text

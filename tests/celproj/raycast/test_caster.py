@@ -384,9 +384,16 @@ def test_engines_bit_identical():
     mesh = generators.box(2)
     a = run(mesh, size=(20, 20), engine="numpy", perspective=30.0)
     b = run(mesh, size=(20, 20), engine="numba", perspective=30.0)
+    c = run(mesh, size=(20, 20), engine="fused", perspective=30.0)
     assert a.pixels[..., 3].max() > 0.3
     assert np.array_equal(a.pixels.view(np.uint32), b.pixels.view(np.uint32))
-    assert a.stats["raycast"]["alive_per_pass"] == b.stats["raycast"]["alive_per_pass"]
+    assert np.array_equal(a.pixels.view(np.uint32), c.pixels.view(np.uint32))
+    assert a.stats["raycast"]["alive_per_pass"] == b.stats["raycast"]["alive_per_pass"] \
+        == c.stats["raycast"]["alive_per_pass"]
+    assert a.stats["raycast"]["fragments_shaded"] == c.stats["raycast"]["fragments_shaded"]
+    # the fused engine ran the ARB fragment programs' draws as lanes of its routines
+    assert c.stats["engines"].get("fused", 0) > 0, c.stats["engines"]
+    assert set(b.stats["engines"]) == {"numba"}, b.stats["engines"]
 
 
 # ------------------------------------------------------------------ the CLI path
