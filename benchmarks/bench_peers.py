@@ -1,6 +1,6 @@
 """Peers, measured: VTK's unstructured-grid volume mappers against celproj, one run, one scene.
 
-The scene: a box of ``(n - 1)^3`` voxels cut into 5 tetrahedra each (``celproj.generators.box``;
+The scene: a box of ``(n - 1)^3`` voxels cut into 5 tetrahedra each (``celproj.mesh.generators.box``;
 n = 32 gives 148,955 cells) carrying two Gaussian blobs inside a spherical shell; a
 transfer function given the way VTK users give it (a colour map and a scalar opacity function
 with ``ScalarOpacityUnitDistance`` d: extinction = opacity / d, colour associated); an
@@ -56,13 +56,13 @@ POINTS = [(0.0, 0.23, 0.30, 0.75, 0.0), (0.2, 0.40, 0.55, 0.95, 0.0),
 
 
 def scene(n):
-    from celproj.generators import box
+    from celproj.mesh.generators import box
 
     return box(n, field=field)
 
 
 def transfer_function():
-    from celproj.transfer import TransferFunction
+    from celproj.optics.transfer import TransferFunction
 
     p = np.asarray(POINTS, np.float64)
     return TransferFunction(p[:, 0], p[:, 1:4], p[:, 4] / UNIT_DISTANCE, name="peers",
@@ -70,7 +70,7 @@ def transfer_function():
 
 
 def camera(mesh, size):
-    from celproj.camera import Camera
+    from celproj.projection.camera import Camera
 
     return Camera.orbit(mesh.bounds, size, size, 30.0, 20.0)
 

@@ -39,7 +39,7 @@ def same_bits(a, b) -> bool:
 @pytest.mark.parametrize("case", RENDERS, ids=[c["name"] for c in RENDERS])
 def test_golden_renders(case):
     import celproj
-    from celproj import generators
+    from celproj.mesh import generators
 
     from ..golden.cases import MESHES
 

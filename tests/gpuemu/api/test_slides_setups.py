@@ -10,11 +10,12 @@ import numpy as np
 import pytest
 
 import celproj
-from celproj import generators, models
-from celproj.paths import table_texels
+from celproj.mesh import generators
+from celproj.projection import models
+from celproj.projection.paths import table_texels
 from gpuemu import Context, afs, gl, programs, rc, ts
 from gpuemu.api import nvparse
-from gpuemu.ts.mintex import min_texture_data
+from celproj.projection.mintex import centred_min_texture_data, min_texture_data
 
 DOC = Path(__file__).resolve().parents[3] / "docs" / "gl_entry_points.md"
 
@@ -33,8 +34,10 @@ SETUPS = _doc_setups()
 
 def _geforce3(path, setup, res, ctx):
     ctx.combiner_precision = res.precision
-    SETUPS["geforce3_setup"](ctx, min_texture_data(res.min_texture_size),
-                             table_texels(setup, res))
+    n = res.min_texture_size
+    # the path's minimum texture: texel-centred where the edge fix is on
+    mintex = centred_min_texture_data(n) if res.edge_fix else min_texture_data(n)
+    SETUPS["geforce3_setup"](ctx, mintex, table_texels(setup, res))
     return None          # nothing plugged: the draw uses the GL state
 
 
@@ -62,7 +65,8 @@ def mesh():
 @pytest.mark.parametrize("path", ["geforce3", "radeon8500"])
 @pytest.mark.parametrize("engine", ["numba", "fused"])
 def test_call_built_setups_render_as_the_shipped_texts(mesh, path, engine):
-    kw = dict(size=(40, 40), path=path, engine=engine, table_size=16, progress=False)
+    kw = dict(size=(40, 40), path=path, engine=engine, table_size=16, progress=False,
+              edge_fix=False)     # the slides' programs as printed (no edge-fix variant)
     shipped = celproj.render(mesh, model="ea", **kw)
     calls = celproj.render(mesh, model="_ea_gl_calls", **kw)
     assert shipped.image.tobytes() == calls.image.tobytes()
@@ -105,7 +109,7 @@ def test_nvparse_road_gives_the_ports_bits(mesh):
 
     models.register("_ea_nvparse", lambda req: dataclasses.replace(
         models.model_setup("ea", req), shader=_texts))
-    kw = dict(size=(32, 32), path="geforce3", table_size=16, progress=False)
+    kw = dict(size=(32, 32), path="geforce3", table_size=16, progress=False, edge_fix=False)
     a = celproj.render(mesh, model="_ea_nvparse", **kw)
     b = celproj.render(mesh, model="_ea_gl_calls", **kw)
     assert a.image.tobytes() == b.image.tobytes()
@@ -113,7 +117,7 @@ def test_nvparse_road_gives_the_ports_bits(mesh):
 
 @pytest.mark.parametrize("path", ["geforce3", "radeon8500"])
 def test_debug_pixel_shows_the_call_built_configuration_as_text(mesh, path):
-    from celproj.debug_pixel import pixel_history
+    from celproj.cli.debug_pixel import pixel_history
     h = pixel_history(20, 20, mesh, size=(40, 40), path=path, model="_ea_gl_calls",
                       table_size=16, progress=False)
     assert h.problems == []          # the debugger's replay of the text form == the render
