@@ -2655,24 +2655,21 @@ class Context(RegisterCombinersCommands, TextureShaderCommands, AtiFragmentShade
                         stage, _fused.with_color_sum_and_fog(stage, csum, f))
                 stage = hit[1]
             return stage
-        from .pipeline.texenv import _base_name, _env_base, _usable
-        used = []
-        for u, unit in enumerate(self.tex_units):
-            tex = bound.get(u)
-            if unit.active_target() is None or not _usable(tex):
-                continue
-            if unit.mode == gl.NONE or _env_base(_base_name(tex.base_format)) == "NONE":
-                continue
-            used.append(u)
-        csum = self.color_sum or (gl.LIGHTING in self.enables and not vp_mode) or vp_mode
+        csum = self._color_sum_applies(vp_mode) or vp_mode
         f = self.fog
-        ckey = ("conventional", tuple(used), csum, f.enabled, f.mode, f.start, f.end,
-                f.density, tuple(f.color))
+        if any(unit.active_target() is not None for unit in self.tex_units):
+            # conventional texturing: the texture environments as lane code (the textures'
+            # data and the environment colours are the stage's values, so no cache here)
+            from .pipeline.texenv_lane import texenv_stage
+            return texenv_stage(self.tex_units, bound, f, self._color_sum_applies(vp_mode),
+                                vp_mode)
+        ckey = ("conventional", csum, f.enabled, f.mode, f.start, f.end, f.density,
+                tuple(f.color))
         hit = self._fused_post.get(ckey)
         if hit is None:
             if len(self._fused_post) > 16:
                 self._fused_post.clear()
-            hit = self._fused_post[ckey] = (None, _fused.conventional_stage(used, f, csum))
+            hit = self._fused_post[ckey] = (None, _fused.conventional_stage([], f, csum))
         return hit[1]
 
     def _draw_fused(self, st, t2, tris, prim, front, xw, yw, zw, inv_w, vattrs, used_tex,

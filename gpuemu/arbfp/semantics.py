@@ -192,8 +192,12 @@ def rsq(a):
 
 @element
 def saturate(a):
-    """``_SAT``: ``a < 0 -> 0``, ``a > 1 -> 1`` (NaN unchanged, as the pseudo-code)."""
-    return select(a < ZERO, ZERO, select(a > ONE, ONE, a))
+    """``_SAT``: ``a < 0 -> 0``, ``a > 1 -> 1`` (NaN unchanged, as the pseudo-code).
+
+    The explicit NaN arm changes no value; it keeps LLVM from folding two saturations in a
+    row into a clamp it then treats as never NaN (Numba 0.6x: ``c01(sat(sat(NaN)))`` compiled
+    returned NaN, the float32 buffer's store conversion of a NaN folded away)."""
+    return select(a != a, a, select(a < ZERO, ZERO, select(a > ONE, ONE, a)))
 
 
 @element

@@ -306,10 +306,7 @@ def test_arb_fragment_program_needing_lambda_runs_staged_and_says_why():
     assert same_bits(a.color, b.color) and sa[0].fragments > 100
 
 
-@settings(max_examples=30, deadline=None, derandomize=True,
-          suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
-@given(data=st.data(), seed=st.integers(0, 2 ** 16), n_tris=st.integers(1, 12))
-def test_generated_arb_fragment_programs(data, seed, n_tris):
+def _generated_arb(data, seed, n_tris):
     from gpuemu.arbfp.formatter import format_program
 
     from .arbfp.strategies import programs
@@ -324,3 +321,114 @@ def test_generated_arb_fragment_programs(data, seed, n_tris):
         assert y.engine == "fused" or not y.fragments or \
             "texture image unit 3" in y.fallback, (text, y.fallback)
         assert x.fragments == y.fragments and x.counters == y.counters, text
+
+
+# each program is a routine to compile: a few in the default run, more with -m slow
+_ARB_SETTINGS = dict(deadline=None, derandomize=True,
+                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
+_ARB_GIVEN = dict(data=st.data(), seed=st.integers(0, 2 ** 16), n_tris=st.integers(1, 12))
+
+
+@settings(max_examples=8, **_ARB_SETTINGS)
+@given(**_ARB_GIVEN)
+def test_generated_arb_fragment_programs(data, seed, n_tris):
+    _generated_arb(data, seed, n_tris)
+
+
+@pytest.mark.slow
+@settings(max_examples=60, **_ARB_SETTINGS)
+@given(**_ARB_GIVEN)
+def test_generated_arb_fragment_programs_many(data, seed, n_tris):
+    _generated_arb(data, seed, n_tris)
+
+
+# ------------------------------------------------------------------ conventional texturing
+def _texenv_scene(engine, setup, seed, fog=None):
+    rng = np.random.default_rng(seed)
+    ctx = Context(37, 29, color="rgba8", depth=True, engine=engine, strict=True)
+    ctx.ClearColor(0.2, 0.1, 0.3, 1.0)
+    ctx.Clear(gl.COLOR_BUFFER_BIT | gl.DEPTH_BUFFER_BIT)
+    ctx.Enable(gl.DEPTH_TEST)
+    fmts = {1: (gl.LUMINANCE8, gl.LUMINANCE), 2: (gl.LUMINANCE8_ALPHA8, gl.LUMINANCE_ALPHA),
+            3: (gl.RGB8, gl.RGB), 4: (gl.RGBA8, gl.RGBA)}
+    for u, (ncomp, filt, env) in enumerate(setup):
+        ifmt, pfmt = fmts[ncomp]
+        ctx.ActiveTexture(gl.TEXTURE0 + u)
+        name = int(ctx.GenTextures(1)[0])
+        ctx.BindTexture(gl.TEXTURE_2D, name)
+        data = rng.integers(0, 256, (8, 4, ncomp), dtype=np.uint8)
+        ctx.TexImage2D(gl.TEXTURE_2D, 0, ifmt, 4, 8, 0, pfmt, gl.UNSIGNED_BYTE, data)
+        ctx.TexParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, filt)
+        ctx.TexParameteri(gl.TEXTURE_2D, gl.TEXTURE_MAG_FILTER, filt)
+        ctx.Enable(gl.TEXTURE_2D)
+        ctx.TexEnvfv(gl.TEXTURE_ENV, gl.TEXTURE_ENV_COLOR, rng.uniform(0, 1, 4))
+        for pname, value in env:
+            ctx.TexEnvf(gl.TEXTURE_ENV, pname, value)
+    ctx.ActiveTexture(gl.TEXTURE0)
+    if fog is not None:
+        _fog(ctx, fog)
+    n = 60
+    pos = rng.uniform(-1.3, 1.3, (n, 4)).astype(np.float32)
+    pos[:, 3] = rng.uniform(0.4, 2.0, n)
+    pos[:, 2] = rng.uniform(-1.2, 1.2, n) * pos[:, 3]
+    tc = {u: rng.uniform(-0.5, 1.5, (n, 4)).astype(np.float32) for u in range(len(setup))}
+    st_ = ctx.draw(gl.TRIANGLES, pos, color=rng.uniform(-0.2, 1.2, (n, 4)).astype(np.float32),
+                   secondary_color=rng.uniform(0, 1, (n, 4)).astype(np.float32),
+                   fog_coord=rng.uniform(-1, 4, n).astype(np.float32), texcoord=tc)
+    return ctx.framebuffer, st_
+
+
+_M = gl.TEXTURE_ENV_MODE
+TEXENV_SETUPS = {
+    "modulate-rgba": [(4, gl.LINEAR, [(_M, gl.MODULATE)])],
+    "decal-rgb-nearest": [(3, gl.NEAREST, [(_M, gl.DECAL)])],
+    "blend-luminance-alpha": [(2, gl.LINEAR, [(_M, gl.BLEND)])],
+    "add-luminance+replace-rgba": [(1, gl.LINEAR, [(_M, gl.ADD)]),
+                                   (4, gl.NEAREST, [(_M, gl.REPLACE)])],
+    "combine-interpolate+dot3": [
+        (4, gl.LINEAR, [(_M, gl.COMBINE), (gl.COMBINE_RGB, gl.INTERPOLATE),
+                        (gl.COMBINE_ALPHA, gl.ADD_SIGNED),
+                        (gl.SOURCE2_RGB, gl.CONSTANT), (gl.OPERAND2_RGB, gl.ONE_MINUS_SRC_ALPHA)]),
+        (3, gl.LINEAR, [(_M, gl.COMBINE), (gl.COMBINE_RGB, gl.DOT3_RGB),
+                        (gl.SOURCE1_RGB, gl.PREVIOUS), (gl.RGB_SCALE, 2)])],
+}
+
+
+@pytest.mark.parametrize("name", sorted(TEXENV_SETUPS))
+def test_conventional_texturing(name):
+    # fog (another kernel) with one setup: its lines are the untextured stage's
+    for seed, fog in ((1, None), (2, gl.LINEAR))[:2 if name == "modulate-rgba" else 1]:
+        a, sa = _texenv_scene("numba", TEXENV_SETUPS[name], seed, fog)
+        b, sb = _texenv_scene("fused", TEXENV_SETUPS[name], seed, fog)
+        assert sb.engine == "fused", sb.fallback
+        assert sa.fragments > 100
+        assert same_bits(a.color, b.color) and same_bits(a.depth, b.depth), name
+        assert sa.counters == sb.counters
+
+
+def test_nan_through_two_saturations_stores_as_the_staged_engine():
+    """LRP_SAT of inf - inf is NaN; result processing saturates it again (NaN stays NaN,
+    3.11.4.4's pseudo-code) and the float32 buffer stores it as 0, in every engine (found by
+    the generated programs: LLVM had folded the second saturation's NaN away)."""
+    text = """!!ARBfp1.0
+TEMP t0;
+POW t0.yzw, -t0.w, -fragment.texcoord[1].x;
+LRP_SAT result.color.xyz, -t0.zwyx, fragment.color.secondary.w, fragment.texcoord[0].x;
+END
+"""
+    out = {}
+    for eng in ("numpy", "numba", "fused"):
+        ctx = Context(4, 4, color="float32", depth=True, engine=eng)
+        pid = int(ctx.GenProgramsARB(1)[0])
+        ctx.BindProgramARB(gl.FRAGMENT_PROGRAM_ARB, pid)
+        ctx.ProgramStringARB(gl.FRAGMENT_PROGRAM_ARB, gl.PROGRAM_FORMAT_ASCII_ARB, len(text),
+                             text)
+        ctx.Enable(gl.FRAGMENT_PROGRAM_ARB)
+        pos = np.array([[-1, -1, 0], [1, -1, 0], [1, 1, 0], [-1, 1, 0]], np.float32)
+        tile = lambda v: np.tile(np.float32(v), (4, 1))     # noqa: E731
+        # POW(-0, -0.5) = +inf; LRP(-inf, 0.3, 0.7) = -inf + inf = NaN
+        ctx.draw(gl.QUADS, pos, secondary_color=tile([0, 0, 0, 0.3]),
+                 texcoord={0: tile([0.7, 0.7, 0.7, 1]), 1: tile([0.5, 0, 0, 1])})
+        out[eng] = ctx.framebuffer.color.copy()
+    np.testing.assert_array_equal(out["numpy"][1, 1], [0, 0, 0, 0])
+    assert same_bits(out["numpy"], out["numba"]) and same_bits(out["numpy"], out["fused"])

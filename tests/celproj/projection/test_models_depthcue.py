@@ -112,7 +112,9 @@ def test_radeon_shader_uses_the_centred_length_axis_when_asked():
     for centred in (False, True):
         res = TableResources((0.0, 1.0), 8, 8, 1.0, 8, "float", edge_fix=centred,
                              centred_length=centred)
-        cfg = s.shader(get_path("radeon8500"), s, res, Context(4, 4))
+        # the model describes its fragment stage as data; the path builds it
+        assert s.shader is None and s.stage is not None
+        cfg = get_path("radeon8500").table_stage(Context(4, 4), s, res, s.stage)
         import re
         text = cfg.program.text
         assert bool(re.search(r"MAD\s+r5\.b, r3\.r, r4, r3\.b;", text)) == centred

@@ -398,7 +398,10 @@ def test_forcing_a_left_out_part_keeps_the_image_bit_for_bit(small_box, path, mo
     if model == "iso":
         # s = x: from +x both planes are in view (the linear box field shows no surface)
         small_box = box(3, field=lambda x, y, z: x)
-    kw = dict(size=(20, 20), path=path, model=model, **{"view": (30.0, 20.0), **extra})
+    # the staged engine: each forced part is another draw state, which the fused engine would
+    # compile a routine for (its bits are the staged engine's, tests/gpuemu/test_fused.py)
+    kw = dict(size=(20, 20), path=path, model=model, engine="numba",
+              **{"view": (30.0, 20.0), **extra})
     base = render(small_box, **kw)
     assert base.stats["forced"] == []
     assert np.count_nonzero(base.pixels[..., :3]) > 50          # something to change

@@ -77,28 +77,57 @@ class Printed:
 TARGETS = [gl.TEXTURE_1D, gl.TEXTURE_2D, gl.TEXTURE_3D, gl.TEXTURE_RECTANGLE_NV]
 
 
-def test_printed_lookup_is_the_generic_sampler():
+_FILTERS = ((gl.LINEAR, gl.LINEAR), (gl.NEAREST, gl.NEAREST), (gl.NEAREST, gl.LINEAR))
+
+
+def _printed_target(target, every_filter: bool):
+    """Printed lookups of one target: every wrap on every axis (rotated); each wrap with every
+    filter choice (``every_filter``) or with one, in turn (every choice still met)."""
     printed = Printed()
     keys = set()
-    for target in TARGETS:
-        rng = np.random.default_rng(target)
-        t = build(target, rng)
-        coords, lods = lanes(t, rng, n=400)
-        wraps = RECT_WRAPS if t.rect else WRAPS
-        # every wrap on every axis (rotated), each filter fixed and chosen per lookup
-        for k, wrap in enumerate(wraps):
-            for axis, pname in enumerate((gl.TEXTURE_WRAP_S, gl.TEXTURE_WRAP_T,
-                                          gl.TEXTURE_WRAP_R)):
-                t.tex_parameter(pname, wraps[(k + axis) % len(wraps)])
-            for minf, magf in ((gl.LINEAR, gl.LINEAR), (gl.NEAREST, gl.NEAREST),
-                               (gl.NEAREST, gl.LINEAR)):
-                t.tex_parameter(gl.TEXTURE_MIN_FILTER, minf)
-                t.tex_parameter(gl.TEXTURE_MAG_FILTER, magf)
-                t.weight_bits = 8 if (k + minf) % 2 else None
-                keys.add(printed.add(t, coords, lods))
-        t.tex_parameter(gl.TEXTURE_MIN_FILTER, gl.LINEAR)
-        t.tex_parameter(gl.TEXTURE_MAG_FILTER, gl.NEAREST)
-        keys.add(printed.add(t, coords, lods, lod_constant=True))
+    rng = np.random.default_rng(target)
+    t = build(target, rng)
+    coords, lods = lanes(t, rng, n=400)
+    wraps = RECT_WRAPS if t.rect else WRAPS
+    for k, wrap in enumerate(wraps):
+        for axis, pname in enumerate((gl.TEXTURE_WRAP_S, gl.TEXTURE_WRAP_T,
+                                      gl.TEXTURE_WRAP_R)):
+            t.tex_parameter(pname, wraps[(k + axis) % len(wraps)])
+        filters = _FILTERS if every_filter else (_FILTERS[k % len(_FILTERS)],)
+        for minf, magf in filters:
+            t.tex_parameter(gl.TEXTURE_MIN_FILTER, minf)
+            t.tex_parameter(gl.TEXTURE_MAG_FILTER, magf)
+            t.weight_bits = 8 if (k + minf) % 2 else None
+            keys.add(printed.add(t, coords, lods))
+    t.tex_parameter(gl.TEXTURE_MIN_FILTER, gl.LINEAR)
+    t.tex_parameter(gl.TEXTURE_MAG_FILTER, gl.NEAREST)
+    keys.add(printed.add(t, coords, lods, lod_constant=True))
+    printed.check()
+    return keys
+
+
+# one kernel per target (the kernel of every branch at once compiles for many minutes)
+@pytest.mark.parametrize("target", TARGETS, ids=[gl.name(t) for t in TARGETS])
+def test_printed_lookup_is_the_generic_sampler(target):
+    keys = _printed_target(target, every_filter=False)
+    # every filter choice was exercised (LINEAR, NEAREST, and chosen per lookup)
+    assert {k.linear for k in keys} == {True, False, None}
+    assert {k.storage for k in keys} == {"u8"}
+    assert {k.dims for k in keys} == {1 if target == gl.TEXTURE_1D else
+                                      3 if target == gl.TEXTURE_3D else 2}
+    assert {k.rect for k in keys} == {target == gl.TEXTURE_RECTANGLE_NV}
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("target", TARGETS, ids=[gl.name(t) for t in TARGETS])
+def test_printed_lookup_is_the_generic_sampler_every_wrap_and_filter(target):
+    keys = _printed_target(target, every_filter=True)
+    assert {k.linear for k in keys} == {True, False, None}
+
+
+def test_printed_lookup_of_signed_and_float_storage():
+    printed = Printed()
+    keys = set()
     rng = np.random.default_rng(3)
     for fmt, typ in ((gl.SIGNED_RGBA8_NV, gl.UNSIGNED_BYTE), (gl.RGBA_FLOAT32_ATI, gl.FLOAT)):
         t = Texture(gl.TEXTURE_3D)
@@ -113,10 +142,7 @@ def test_printed_lookup_is_the_generic_sampler():
         assert key.storage == "f32"
         keys.add(key)
     printed.check()
-    # every filter choice and both storages were exercised
-    assert {k.linear for k in keys} == {True, False, None}
-    assert {k.storage for k in keys} == {"u8", "f32"}
-    assert {k.dims for k in keys} == {1, 2, 3} and any(k.rect for k in keys)
+    assert {k.dims for k in keys} == {3}
 
 
 def test_uint8_storage_holds_the_stored_values():
