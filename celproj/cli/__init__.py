@@ -109,11 +109,48 @@ def _add_render_arguments(r: argparse.ArgumentParser) -> None:
                    help="transfer function: a preset name or a ParaView JSON colour map")
     r.add_argument("--scalar", default=None, metavar="NAME", help="point field to render")
     r.add_argument("--q", default=None, metavar="QFILE", help="PLOT3D solution file")
-    r.add_argument("--view", default="30,20", metavar="AZIMUTH,ELEVATION",
-                   help="view direction in degrees (default 30,20)")
-    r.add_argument("--zoom", default=1.0, type=float, metavar="F", help="zoom factor")
+    r.add_argument("--view", default=None, metavar="AZIMUTH,ELEVATION",
+                   help="view direction in degrees (default 30,20): in VTK's terms a parallel "
+                        "camera on the -y side of the data's centre with view-up +z, "
+                        "ResetCamera, then Azimuth(AZIMUTH), Elevation(ELEVATION), Zoom(--zoom)")
+    r.add_argument("--zoom", default=1.0, type=float, metavar="F",
+                   help="zoom factor (vtkCamera::Zoom: the parallel scale, or the view angle in "
+                        "perspective, divided by F)")
     r.add_argument("--camera", default=None, metavar="FILE.json",
-                   help="camera (modelview, projection, viewport) from a --json output")
+                   help="camera from a --json output or a camera file: matrices (modelview, "
+                        "projection, viewport) or VTK's parameters (position, focal_point, "
+                        "view_up, view_angle, parallel_scale, parallel_projection, or "
+                        "ParaView's CameraPosition, ...)")
+    g = r.add_argument_group(
+        "camera as VTK has it",
+        "vtkCamera's parameters and operations (instead of --view). Without --position the "
+        "camera is reset to the data's bounds (vtkRenderer::ResetCamera) looking along its "
+        "view direction (default -z, view-up +y as in VTK); then Azimuth, Elevation, Roll, "
+        "Dolly and Zoom are applied in that order and the clipping range fitted to the "
+        "bounds. With --camera FILE they change that file's camera.")
+    g.add_argument("--position", default=None, metavar="X,Y,Z", help="camera position")
+    g.add_argument("--focal-point", default=None, metavar="X,Y,Z",
+                   help="focal point (default: the centre of the bounds)")
+    g.add_argument("--view-up", default=None, metavar="X,Y,Z", help="view-up (default 0,1,0)")
+    g.add_argument("--view-angle", default=None, type=float, metavar="DEG",
+                   help="vertical view angle, degrees (default 30; perspective projection, "
+                        "and what ResetCamera uses to place the camera)")
+    g.add_argument("--parallel-scale", default=None, type=float, metavar="S",
+                   help="half the image height in data units (parallel projection; default "
+                        "ResetCamera's: the radius of the bounds' sphere)")
+    g.add_argument("--projection", default=None, choices=("parallel", "perspective"),
+                   help="parallel (default; the cell-projection paths are parallel only) or "
+                        "perspective (VTK's own default; --path raycast)")
+    g.add_argument("--azimuth", default=0.0, type=float, metavar="DEG",
+                   help="vtkCamera::Azimuth: rotate the position about the view-up through "
+                        "the focal point")
+    g.add_argument("--elevation", default=0.0, type=float, metavar="DEG",
+                   help="vtkCamera::Elevation: rotate the position about the camera's right "
+                        "axis (negated) through the focal point")
+    g.add_argument("--roll", default=0.0, type=float, metavar="DEG",
+                   help="vtkCamera::Roll: rotate the view-up about the view direction")
+    g.add_argument("--dolly", default=1.0, type=float, metavar="F",
+                   help="vtkCamera::Dolly: divide the distance to the focal point by F")
     r.add_argument("--table-size", default=64, type=int, metavar="N",
                    help="pre-integration table texels per axis (power of two, default 64)")
     r.add_argument("--edge-fix", default=None, choices=("off", "on"),
@@ -246,10 +283,10 @@ def _render_and_save(args, warn):
     """Check the arguments and the output file, load the mesh, render, write the image."""
     from gpuemu.imageio import check_writable
 
-    from ..projection.camera import Camera
+    from ..projection.camera import ViewCamera, load_camera
     from ..projection.renderer import Renderer
 
-    view = _floats(args.view, "--view", 2)
+    view = _floats(args.view if args.view is not None else "30,20", "--view", 2)
     iso = _floats(args.iso, "--iso") if args.iso else None
     lights = []
     for text in args.light or []:
@@ -269,11 +306,18 @@ def _render_and_save(args, warn):
     camera = None
     if args.camera:
         try:
-            camera = Camera.load(args.camera)
+            camera = load_camera(args.camera)
         except (OSError, ValueError) as exc:
             raise _ArgError(f"--camera {args.camera}: {_one_line(exc)}") from None
+    vtk_given = _vtk_camera_options(args)
+    if vtk_given and args.view is not None:
+        raise _ArgError(f"--view is celproj's orbit camera; it does not combine with "
+                        f"{', '.join(vtk_given)} (VTK's camera): use --azimuth and "
+                        f"--elevation instead")
     options = _render_options(args)
     r = Renderer(args.mesh, args.scalar, args.q)
+    if vtk_given or isinstance(camera, ViewCamera):
+        camera = _vtk_camera(args, camera, r.mesh)
     if iso:
         lo, hi = r.mesh.scalar_range
         outside = [v for v in iso if not lo <= v <= hi]
@@ -290,6 +334,52 @@ def _render_and_save(args, warn):
     res.stats["settings"]["output"] = args.output
     res.save(args.output)
     return res
+
+
+#: The VTK camera options and their defaults (given = not the default).
+_VTK_OPTIONS = {"position": None, "focal_point": None, "view_up": None, "view_angle": None,
+                "parallel_scale": None, "projection": None, "azimuth": 0.0, "elevation": 0.0,
+                "roll": 0.0, "dolly": 1.0}
+
+
+def _vtk_camera_options(args) -> list:
+    """The ``--position``-style options given on the command line, as option names."""
+    return ["--" + k.replace("_", "-") for k, d in _VTK_OPTIONS.items()
+            if getattr(args, k, d) != d]
+
+
+def _vtk_camera(args, camera, mesh):
+    """The Camera of the VTK options (:meth:`ViewCamera.build`) on ``mesh``, starting from a
+    camera file's VTK parameters if one was given."""
+    from ..projection.camera import Camera, ViewCamera, parse_size
+    from ..errors import RenderError
+
+    base = None
+    if isinstance(camera, ViewCamera):
+        base = camera
+    elif isinstance(camera, Camera):
+        if camera.view is None:
+            raise _ArgError(f"--camera {args.camera} gives matrices only; "
+                            f"{', '.join(_vtk_camera_options(args))} need VTK's parameters "
+                            f"(a camera with 'view', or position, focal_point, ...)")
+        base = camera.view
+    if args.size:
+        w, h = parse_size(args.size)
+    elif isinstance(camera, Camera):
+        w, h = camera.viewport[2], camera.viewport[3]
+    else:
+        w, h = 256, 256
+    vec = {k: _floats(getattr(args, k), "--" + k.replace("_", "-"), 3)
+           for k in ("position", "focal_point", "view_up") if getattr(args, k) is not None}
+    try:
+        view = ViewCamera.build(
+            mesh.bounds, w / float(h), base=base, **vec, view_angle=args.view_angle,
+            parallel_scale=args.parallel_scale, projection=args.projection,
+            azimuth=args.azimuth, elevation=args.elevation, roll=args.roll,
+            dolly=args.dolly, zoom=args.zoom)
+    except ValueError as exc:
+        raise RenderError(f"camera: {exc}") from None
+    return view.to_camera(w, h)
 
 
 def _summary(output: str, stats: dict) -> str:

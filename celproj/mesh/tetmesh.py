@@ -24,10 +24,33 @@ import numpy as np
 from ..errors import MeshError, MeshQualityWarning, MeshRepairWarning, format_indices
 
 __all__ = ["TetMesh", "MeshError", "MeshRepairWarning", "MeshQualityWarning",
-           "TET_EDGES", "format_indices"]
+           "TET_EDGES", "format_indices", "as_vtk_bounds", "as_corner_bounds"]
 
 #: The six edges of a tetrahedron as local vertex pairs.
 TET_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]], dtype=np.int64)
+
+
+def as_corner_bounds(bounds) -> np.ndarray:
+    """Bounds as the ``(2, 3)`` min and max corners, float64.
+
+    Accepts VTK's order, 6 numbers ``(xmin, xmax, ymin, ymax, zmin, zmax)`` (what
+    :attr:`TetMesh.bounds`, vtkDataSet::GetBounds and PyVista's ``bounds`` give), or the
+    ``(2, 3)`` corners (:attr:`TetMesh.corners`); the shape tells them apart.
+    """
+    b = np.asarray(bounds, dtype=np.float64)
+    if b.shape == (2, 3):
+        return b.copy()
+    if b.shape == (6,):
+        return np.stack([b[0::2], b[1::2]])
+    raise ValueError(f"bounds want VTK's 6 numbers (xmin, xmax, ymin, ymax, zmin, zmax) or "
+                     f"the (2, 3) min and max corners, got shape {b.shape}")
+
+
+def as_vtk_bounds(bounds) -> np.ndarray:
+    """Bounds in VTK's order ``(xmin, xmax, ymin, ymax, zmin, zmax)`` (6,) float64, from
+    either form :func:`as_corner_bounds` accepts."""
+    c = as_corner_bounds(bounds)
+    return np.stack([c[0], c[1]], axis=1).reshape(6)
 
 
 @dataclass(eq=False)

@@ -15,10 +15,10 @@ import numpy as np
 from ..errors import RenderError
 from ..optics.transfer import load_tf
 from .attributes import recentre_mode, recentre_origin
-from .camera import Camera, parse_size
+from .camera import Camera, ViewCamera, load_camera, parse_size
 from .paths import PATHS
 
-__all__ = ["RenderOptions", "validate_options", "validate_force", "left_out_part", "FORCEABLE",
+__all__ = ["RenderOptions", "validate_options", "resolve_camera", "validate_force", "left_out_part", "FORCEABLE",
            "ALL_PATHS", "EXTRA_PATHS", "DEFAULT_SIZE", "DEFAULT_VIEW", "DEFAULT_TABLE_SIZE",
            "DEFAULT_BATCH_CELLS", "DEFAULT_EDGE_FIX"]
 
@@ -167,13 +167,32 @@ def _edge_fix_option(edge_fix) -> tuple[bool, bool]:
     return bool(edge_fix), asked
 
 
+def resolve_camera(mesh, camera, size=None) -> Camera:
+    """``camera`` as a :class:`Camera`: a Camera as it is; a :class:`ViewCamera` (VTK's
+    parameters) for the window ``size`` (default 256x256), its clipping range fitted to the
+    mesh's bounds where it has none; a dict or a JSON file (:func:`load_camera`) either way.
+    A :class:`~celproj.errors.RenderError` for anything else."""
+    if isinstance(camera, Camera):
+        return camera
+    try:
+        if not isinstance(camera, ViewCamera):
+            if not isinstance(camera, (str, dict)) and not hasattr(camera, "__fspath__"):
+                raise ValueError(f"wants a Camera, a ViewCamera, a dict or a JSON file, got "
+                                 f"{type(camera).__name__}")
+            camera = load_camera(camera)
+        if isinstance(camera, ViewCamera):
+            w, h = parse_size(size if size is not None else DEFAULT_SIZE)
+            return camera.to_camera(w, h, mesh.bounds)
+        return camera
+    except (OSError, ValueError) as exc:
+        label = camera if isinstance(camera, str) else type(camera).__name__
+        raise RenderError(f"camera {label!s}: {exc}") from None
+
+
 def _camera_option(mesh, camera, size, view, zoom, path):
     """The camera and window size; a perspective camera is refused (orthographic paths)."""
     if camera is not None:
-        try:
-            cam = camera if isinstance(camera, Camera) else Camera.load(camera)
-        except (OSError, ValueError) as exc:
-            raise RenderError(f"camera {camera!s}: {exc}") from None
+        cam = resolve_camera(mesh, camera, size)
         if size is not None:
             # An explicit size wins: same matrices, the viewport of the new window.
             w, h = parse_size(size)

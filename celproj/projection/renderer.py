@@ -47,7 +47,7 @@ from .camera import Camera
 from .models import ModelRequest, model_setup
 from .options import (ALL_PATHS, DEFAULT_BATCH_CELLS, DEFAULT_EDGE_FIX, DEFAULT_SIZE,
                       DEFAULT_TABLE_SIZE, DEFAULT_VIEW, EXTRA_PATHS, FORCEABLE, RenderOptions,
-                      left_out_part, validate_force, validate_options)
+                      left_out_part, resolve_camera, validate_force, validate_options)
 from .paths import TableResources, get_path
 
 __all__ = ["render", "Renderer", "RenderResult", "load_mesh", "load_tf", "default_tf",
@@ -222,6 +222,8 @@ class Renderer:
             # the options it cannot honour (iso-values, lights, the edge fix) with a
             # RenderError. Its own options (max_passes, time_limit, ...) come as model_options.
             from ..raycast.caster import render_for_path
+            if camera is not None:
+                camera = resolve_camera(self.mesh, camera, size)
             return render_for_path(
                 self, size=size, model=model, tf=tf, view=view, zoom=zoom, camera=camera,
                 table_size=table_size, length_size=length_size, engine=engine, iso=iso,
@@ -613,8 +615,11 @@ def render(mesh=None, *, scalar: str | None = None, **kw) -> RenderResult:
     lights : list of (direction (3,), colour (3,)), optional
     view : (azimuth, elevation) degrees
     zoom : float
-    camera : Camera or path of a ``--json``/camera JSON file, optional
-        Overrides ``view`` and ``zoom``. Orthographic on every path but ``"raycast"``: a
+    camera : Camera, ViewCamera, dict or path of a ``--json``/camera JSON file, optional
+        Overrides ``view`` and ``zoom``. A :class:`~celproj.projection.camera.ViewCamera`
+        (VTK's position, focal point, view up, view angle, parallel scale, projection) is
+        turned into matrices for the window (``size``), its clipping range fitted to the
+        mesh's bounds where it has none. Orthographic on every path but ``"raycast"``: a
         perspective camera is refused there with a :class:`RenderError`.
     table_size : int
         Pre-integration table texels per scalar axis (power of two); ``length_size`` for the
