@@ -346,6 +346,10 @@ class ViewCamera:
             # VTK's own fallback (with a warning): a view up that is not parallel
             u = self.view_up
             self.view_up = _unit(np.array([-u[2], u[0], u[1]]))
+            import warnings
+            warnings.warn(f"resetting the view up to {tuple(round(float(x), 6) for x in self.view_up)}: "
+                          f"it was parallel to the view direction (as vtkRenderer::ResetCamera "
+                          f"does)", UserWarning, stacklevel=2)
         self.focal_point = centre
         self.position = centre + dist * n
         self._transform_up = None

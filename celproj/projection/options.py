@@ -194,9 +194,12 @@ def _camera_option(mesh, camera, size, view, zoom, path):
     if camera is not None:
         cam = resolve_camera(mesh, camera, size)
         if size is not None:
-            # An explicit size wins: same matrices, the viewport of the new window.
+            # An explicit size wins: same matrices, the viewport of the new window (the VTK
+            # parameters stay with them where the window is the one they were made for).
             w, h = parse_size(size)
-            cam = Camera(cam.modelview, cam.projection, (0, 0, w, h))
+            same = tuple(cam.viewport) == (0, 0, w, h)
+            cam = Camera(cam.modelview, cam.projection, (0, 0, w, h),
+                         cam.view if same else None)
         else:
             w, h = cam.viewport[2] + cam.viewport[0], cam.viewport[3] + cam.viewport[1]
     else:
