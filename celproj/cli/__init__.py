@@ -105,8 +105,22 @@ def _add_render_arguments(r: argparse.ArgumentParser) -> None:
     r.add_argument("--light", action="append", default=None, metavar="X,Y,Z[,R,G,B]",
                    help="directional light (model coordinates, towards the light) and its "
                         "colour (default 1,1,1) for lit isosurfaces; repeat for more lights")
+    from ..optics.transfer import PRESETS, matplotlib_names
+    mpl = [n for n in matplotlib_names() if not n.endswith("_r")]
     r.add_argument("--tf", default=None, metavar="PRESET_OR_JSON",
-                   help="transfer function: a preset name or a ParaView JSON colour map")
+                   help="transfer function: a ParaView JSON colour map (its opacity "
+                        "'Points' with VTK's meaning, see --unit-distance; colour spaces RGB, "
+                        "HSV, Lab, Diverging, Step) or a name: celproj's "
+                        f"{', '.join(repr(n) for n in PRESETS)} or a matplotlib colormap "
+                        f"({', '.join(mpl)}; NAME_r reversed); rescaled to the data range "
+                        "or --range")
+    r.add_argument("--range", default=None, metavar="MIN,MAX",
+                   help="scalar range the transfer function spans (default: the data range)")
+    r.add_argument("--unit-distance", default=None, type=float, metavar="U",
+                   help="VTK's ScalarOpacityUnitDistance in mesh units: extinction = opacity "
+                        "/ U (default for a JSON map: ParaView's, the bounds' diagonal over "
+                        "the cube root of the cell count; a named map then has an opacity "
+                        "ramp 0..1)")
     r.add_argument("--scalar", default=None, metavar="NAME", help="point field to render")
     r.add_argument("--q", default=None, metavar="QFILE", help="PLOT3D solution file")
     r.add_argument("--view", default=None, metavar="AZIMUTH,ELEVATION",
@@ -330,7 +344,9 @@ def _render_and_save(args, warn):
                    table_size=args.table_size,
                    progress=False if args.no_progress else None,
                    edge_fix=args.edge_fix, force=tuple(args.force or ()),
-                   recentre=args.recentre, model_options=options, engine=args.engine)
+                   recentre=args.recentre, model_options=options, engine=args.engine,
+                   scalar_range=_floats(args.range, "--range", 2) if args.range else None,
+                   unit_distance=args.unit_distance)
     res.stats["settings"]["output"] = args.output
     res.save(args.output)
     return res

@@ -228,7 +228,7 @@ def validate_options(mesh, *, size=None, path: str = "geforce3", model: str = "e
                      batch_cells: int = DEFAULT_BATCH_CELLS, ordering: str = "auto",
                      progress=None, engine: str = "fused", model_options: dict | None = None,
                      edge_fix=None, reference_tol: float = 1e-6, force=(), recentre="auto",
-                     draw_observers=()) -> RenderOptions:
+                     draw_observers=(), scalar_range=None, unit_distance=None) -> RenderOptions:
     """Check a render's keywords (those of :func:`celproj.projection.renderer.render`) for
     ``mesh``; raises :class:`~celproj.errors.RenderError` naming the first bad one.
 
@@ -256,7 +256,7 @@ def validate_options(mesh, *, size=None, path: str = "geforce3", model: str = "e
         origin = recentre_origin(mesh.bounds, recentre)
     except ValueError as exc:
         raise RenderError(str(exc)) from None
-    tf_obj = load_tf(tf, mesh)
+    tf_obj = load_tf(tf, mesh, scalar_range=scalar_range, unit_distance=unit_distance)
     return RenderOptions(
         path=path, model=model, width=w, height=h, camera=cam,
         camera_given=camera is not None, view=view, zoom=zoom, tf=tf_obj,

@@ -142,6 +142,14 @@ class _Progress:
             sys.stderr.flush()
 
 
+def _tf_settings(tf) -> dict:
+    """``tf_range`` (the scalars the map spans) and ``extinction_unit`` (what its opacity means)
+    for the ``--json`` settings."""
+    if tf is None:
+        return {}
+    return {"tf_range": [float(v) for v in tf.domain], "extinction_unit": tf.extinction_unit}
+
+
 # ------------------------------------------------------------------------------ renderer
 class Renderer:
     """A mesh prepared for cell projection: the vertex arrays are built once (per scalar
@@ -206,7 +214,7 @@ class Renderer:
                ordering: str = "auto", progress=None, engine: str = "fused",
                model_options: dict | None = None, edge_fix=None,
                reference_tol: float = 1e-6, force=(), recentre="auto",
-               draw_observers=()) -> RenderResult:
+               draw_observers=(), scalar_range=None, unit_distance=None) -> RenderResult:
         """Render one image. Parameters as :func:`render`.
 
         The steps, one method each: the options checked (:func:`validate_options`) and the
@@ -224,6 +232,9 @@ class Renderer:
             from ..raycast.caster import render_for_path
             if camera is not None:
                 camera = resolve_camera(self.mesh, camera, size)
+            if scalar_range is not None or unit_distance is not None:
+                tf = load_tf(tf, self.mesh, scalar_range=scalar_range,
+                             unit_distance=unit_distance)
             return render_for_path(
                 self, size=size, model=model, tf=tf, view=view, zoom=zoom, camera=camera,
                 table_size=table_size, length_size=length_size, engine=engine, iso=iso,
@@ -234,7 +245,8 @@ class Renderer:
             length_size=length_size, min_texture_size=min_texture_size, precision=precision,
             batch_cells=batch_cells, ordering=ordering, progress=progress, engine=engine,
             model_options=model_options, edge_fix=edge_fix, reference_tol=reference_tol,
-            force=force, recentre=recentre, draw_observers=draw_observers)
+            force=force, recentre=recentre, draw_observers=draw_observers,
+            scalar_range=scalar_range, unit_distance=unit_distance)
         setup, req, fix_note = self._model(opts)
         if path == "reference":
             return self._render_reference(setup, opts.camera, opts.width, opts.height, t_start,
@@ -490,6 +502,7 @@ class Renderer:
             "settings": {
                 "mesh": self.mesh_label, "scalar": mesh.scalar_name, "path": path,
                 "model": setup.name, "tf": getattr(setup.tf, "name", None) if setup.tf else None,
+                **_tf_settings(setup.tf),
                 "iso": list(opts.iso), "size": f"{opts.width}x{opts.height}",
                 "view": None if opts.camera_given else [float(v) for v in view],
                 "zoom": None if opts.camera_given else float(zoom),
@@ -554,6 +567,7 @@ class Renderer:
             "settings": {
                 "mesh": self.mesh_label, "scalar": self.mesh.scalar_name, "path": "reference",
                 "model": setup.name, "tf": getattr(setup.tf, "name", None) if setup.tf else None,
+                **_tf_settings(setup.tf),
                 "iso": list(req.iso), "size": f"{w}x{h}", "tol": tol,
                 "reference_options": {k: (v.tolist() if isinstance(v, np.ndarray) else v)
                                       for k, v in kw.items()},
@@ -611,6 +625,16 @@ def render(mesh=None, *, scalar: str | None = None, **kw) -> RenderResult:
         ``"ea"``, ``"emission"``, ``"absorption"``, ``"mip"`` (and whatever
         :mod:`celproj.projection.models` registers, e.g. ``"iso"``).
     tf : TransferFunction, preset name or ParaView JSON, optional
+        A name is celproj's (:data:`celproj.optics.transfer.PRESETS`) or any matplotlib
+        colormap; a named or JSON map is rescaled onto ``scalar_range`` (default the data
+        range), a ParaView JSON map's opacity is VTK's (extinction = opacity /
+        ``unit_distance``).
+    scalar_range : (min, max), optional
+        The scalars the transfer function spans (a TransferFunction is rescaled onto it too).
+    unit_distance : float, optional
+        VTK's ScalarOpacityUnitDistance in mesh units (for a JSON map default ParaView's,
+        :func:`celproj.optics.transfer.default_unit_distance`; a named map takes its opacity
+        ramp 0..1 with it).
     iso : sequence of float, optional
     lights : list of (direction (3,), colour (3,)), optional
     view : (azimuth, elevation) degrees

@@ -591,6 +591,8 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
     stats = {
         "settings": {"mesh": m.name or "TetMesh", "scalar": m.scalar_name, "path": "raycast",
                      "model": "ea", "tf": getattr(tf_obj, "name", None), "size": f"{w}x{h}",
+                     "tf_range": [float(v) for v in tf_obj.domain],
+                     "extinction_unit": tf_obj.extinction_unit,
                      "view": None if camera is not None else [float(v) for v in view],
                      "zoom": float(zoom), "perspective": perspective,
                      "table_size": int(table_size), "length_size": n_l,

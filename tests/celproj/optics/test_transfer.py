@@ -61,9 +61,17 @@ def test_paraview_json(tmp_path):
     p.write_text(json.dumps(presets))
     a = from_paraview_json(p)
     assert a.name == "A" and a.color_space == "Diverging" and a.domain == (-1.0, 1.0)
-    np.testing.assert_allclose(a.color(0.0), [0.5, 0, 0.5])
+    # interpolated in Moreland's diverging space: blue and red are saturated with hues far
+    # apart, so the middle is the white of M = max(M_blue, M_red, 88) = M_red = 117 (L* > 100:
+    # white)
+    np.testing.assert_allclose(a.color(0.0), [1, 1, 1], atol=1e-9)
     b = from_paraview_json(p, "B", extinction_scale=4.0)
     np.testing.assert_allclose(b.extinction(5.0), 0.25 * 4.0)
+    # VTK's meaning: extinction = opacity / ScalarOpacityUnitDistance
+    c = from_paraview_json(p, "B", unit_distance=2.5)
+    np.testing.assert_allclose(c.extinction(5.0), 0.25 / 2.5)
+    assert "2.5" in c.extinction_unit
+    np.testing.assert_allclose(from_paraview_json(p, "B").extinction(5.0), 0.25)   # VTK's 1
     np.testing.assert_allclose(b.color(2.5), [0.25] * 3)
     assert from_paraview_json(json.dumps(presets[1])).name == "B"
     with pytest.raises(TransferFunctionError, match="no preset named 'C'"):
@@ -86,3 +94,83 @@ def test_presets():
     np.testing.assert_allclose(cw.color(0.5), [0.865] * 3)
     with pytest.raises(TransferFunctionError, match="unknown preset"):
         preset("nope")
+
+
+def test_from_opacity_is_opacity_over_unit_distance():
+    from celproj.optics.transfer import from_opacity
+    tf = from_opacity([0, 1], [[1, 0, 0], [0, 0, 1]], [0.2, 0.8], unit_distance=0.5)
+    np.testing.assert_allclose(tf.extinction([0, 0.5, 1]), [0.4, 1.0, 1.6])
+    with pytest.raises(TransferFunctionError, match="unit distance"):
+        from_opacity([0, 1], [[1, 0, 0], [0, 0, 1]], [0.2, 0.8], unit_distance=0)
+    with pytest.raises(TransferFunctionError, match="opacities"):
+        from_opacity([0, 1], [[1, 0, 0], [0, 0, 1]], [0.2, 1.8])
+
+
+def test_opacity_midpoint_and_sharpness_as_vtk_piecewise_function():
+    from celproj.optics.transfer import piecewise_value
+    # midpoint 0.25, sharpness 0: linear to the half value at a quarter, then linear
+    pts = [[0, 0.0, 0.25, 0.0], [4, 1.0, 0.5, 0.0]]
+    np.testing.assert_allclose(piecewise_value(pts, [0, 0.5, 1, 2.5, 4, 5]),
+                               [0, 0.25, 0.5, 0.75, 1, 1])
+    # sharpness s: t' = 0.5 (2t)^(1 + 10 s) below the midpoint, then the Hermite basis with
+    # end slopes (1 - s)(v2 - v1): at t = 1/4, s = 0.5: t' = 0.5 * 0.5^6
+    t = 0.5 * 0.5 ** 6
+    h2, h3, h4 = -2 * t ** 3 + 3 * t ** 2, t ** 3 - 2 * t ** 2 + t, t ** 3 - t ** 2
+    want = h2 * 1.0 + (h3 + h4) * 0.5
+    got = piecewise_value([[0, 0.0, 0.5, 0.5], [1, 1.0, 0.5, 0.0]], [0.25])
+    np.testing.assert_allclose(got, [want], rtol=1e-12)
+    tf = from_paraview_json(json.dumps({"RGBPoints": [0, 0, 0, 0, 4, 1, 1, 1],
+                                        "Points": [0, 0, 0.25, 0, 4, 1, 0.5, 0]}))
+    np.testing.assert_allclose(tf.extinction([1.0, 2.5]), [0.5, 0.75])
+
+
+def test_piecewise_function_matches_vtk_when_installed():
+    vtk = pytest.importorskip("vtkmodules.vtkCommonDataModel")
+    from celproj.optics.transfer import piecewise_value
+    pts = np.array([[0, 0.1, 0.3, 0.0], [1, 0.9, 0.7, 0.4], [2, 0.2, 0.5, 1.0],
+                    [3, 0.6, 0.5, 0.7], [4, 0.3, 0.5, 0]])
+    f = vtk.vtkPiecewiseFunction()
+    for p in pts:
+        f.AddPoint(*p)
+    x = np.linspace(-0.5, 4.5, 401)
+    np.testing.assert_allclose(piecewise_value(pts, x), [f.GetValue(v) for v in x], atol=1e-12)
+
+
+def test_every_matplotlib_colormap_is_a_preset():
+    from matplotlib import colormaps
+    from celproj.optics.transfer import preset_names
+    names = preset_names()
+    assert {"plasma", "turbo", "magma", "coolwarm", "plasma_r"} <= set(names)
+    for name in ("plasma", "turbo", "RdBu_r", "tab10"):
+        cm = colormaps[name]
+        tf = preset(name, (2.0, 4.0))
+        u = (np.arange(cm.N) + 0.5) / cm.N          # the table's entries at their centres
+        np.testing.assert_allclose(tf.color(2.0 + 2.0 * u), cm(u)[:, :3], atol=1e-12)
+    assert preset("PLASMA").name == "plasma"
+    with pytest.raises(TransferFunctionError, match="matplotlib"):
+        preset("no-such-map")
+
+
+def test_a_render_rescales_named_and_json_maps_to_the_data_or_given_range():
+    from celproj.mesh.generators import box
+    from celproj.optics.transfer import default_unit_distance, load_tf
+    m = box(2, field="linear", bounds=((0, 0, 0), (2, 2, 1)))      # 40 cells, scalar 0..1
+    js = json.dumps({"Name": "J", "RGBPoints": [0, 0, 0, 0, 10, 1, 1, 1],
+                     "Points": [0, 0.0, 0.5, 0, 10, 0.6, 0.5, 0]})
+    tf = load_tf(js, m)
+    lo, hi = m.scalar_range
+    assert tf.domain == (lo, hi)
+    u = default_unit_distance(m)
+    assert u == pytest.approx(3.0 / 40 ** (1 / 3))    # ParaView's: diagonal / cbrt(cells)
+    np.testing.assert_allclose(tf.extinction(hi), 0.6 / u)
+    tf = load_tf(js, m, scalar_range=(-1, 3), unit_distance=0.2)
+    assert tf.domain == (-1.0, 3.0)
+    np.testing.assert_allclose(tf.extinction(1.0), 0.3 / 0.2)
+    assert load_tf("plasma", m, scalar_range=(5, 6)).domain == (5.0, 6.0)
+    tf = load_tf("viridis", m, unit_distance=0.5)
+    np.testing.assert_allclose(tf.extinction([lo, hi]), [0.0, 2.0])     # the ramp 0..1 / u
+    from celproj.errors import RenderError
+    with pytest.raises(RenderError, match="scalar range"):
+        load_tf("plasma", m, scalar_range=(3, 1))
+    with pytest.raises(RenderError, match="unit distance"):
+        load_tf(tf, m, unit_distance=1.0)
