@@ -87,3 +87,26 @@ def test_reset_with_a_view_up_along_the_view_is_changed_with_a_warning(mesh_file
     assert code == 0
     assert "warning: resetting the view up to (-1.0, 0.0, 0.0)" in err
     assert json.loads(out)["camera"]["view"]["view_up"] == [-1.0, 0.0, 0.0]
+
+
+def test_help_lists_matplotlib_colormaps(capsys):
+    code = cli.main(["render", "--help"])
+    out = " ".join(capsys.readouterr().out.split())
+    assert code == 0
+    for name in ("plasma", "turbo", "magma", "cool to warm", "--unit-distance", "--range"):
+        assert name in out
+
+
+def test_range_and_unit_distance_on_the_command_line(mesh_file, tmp_path, capsys):
+    tf = tmp_path / "tf.json"
+    tf.write_text(json.dumps({"Name": "t", "RGBPoints": [0, 1, 1, 1, 1, 1, 1, 1],
+                              "Points": [0, 0.5, 0.5, 0, 1, 0.5, 0.5, 0]}))
+    code, out, err = run(["render", mesh_file, "-o", tmp_path / "r.png", "--size", "8x8",
+                          "--path", "float", "--tf", tf, "--range", "-2,5",
+                          "--unit-distance", "0.25", "--json"], capsys)
+    assert code == 0, err
+    s = json.loads(out)["settings"]
+    assert s["tf_range"] == [-2.0, 5.0] and "0.25 mesh units" in s["extinction_unit"]
+    code, out, err = run(["render", mesh_file, "-o", tmp_path / "r.png", "--size", "8x8",
+                          "--tf", "turbo", "--range", "5,1"], capsys)
+    assert code == 2 and "scalar range" in err
