@@ -1,6 +1,7 @@
 """What a renderer is given as its mesh, made a :class:`~celproj.mesh.tetmesh.TetMesh`: None (the
 default scene), a file (any reader's format; a PLOT3D grid finds its solution file next to it),
-or a TetMesh. Every failure is a :class:`~celproj.errors.RenderError` (the command line's one
+a TetMesh, a ``meshio.Mesh`` or a VTK / PyVista unstructured grid
+(:mod:`celproj.mesh.convert`). Every failure is a :class:`~celproj.errors.RenderError` (the command line's one
 error line and exit status 2) naming the file.
 """
 from __future__ import annotations
@@ -14,14 +15,26 @@ __all__ = ["load_mesh"]
 
 
 def load_mesh(mesh=None, scalar: str | None = None, q_path=None) -> TetMesh:
-    """A :class:`TetMesh` from None (the default scene), a path, or a TetMesh."""
+    """A :class:`TetMesh` from None (the default scene), a path, a TetMesh, a ``meshio.Mesh``
+    or a VTK / PyVista unstructured grid."""
     try:
         if mesh is None:
             from .generators import default_scene
             m = default_scene(scalar or "density")
             return m
+        from .convert import from_meshio, from_vtk, is_meshio_mesh, is_vtk_dataset
         if isinstance(mesh, TetMesh):
             m = mesh
+        elif is_meshio_mesh(mesh):
+            m = from_meshio(mesh, scalar)
+            scalar = None
+        elif is_vtk_dataset(mesh):
+            m = from_vtk(mesh, scalar)
+            scalar = None
+        elif not isinstance(mesh, (str, bytes)) and not hasattr(mesh, "__fspath__"):
+            raise RenderError(f"a mesh is a TetMesh, a meshio.Mesh, a VTK or PyVista "
+                              f"unstructured grid, or a file path; got "
+                              f"{type(mesh).__module__}.{type(mesh).__qualname__}")
         else:
             from .readers import read_mesh
             p = Path(mesh)

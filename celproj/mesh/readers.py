@@ -457,12 +457,17 @@ _VOLUME_TYPES = {"tetra", "tetra10", "hexahedron", "hexahedron20", "hexahedron27
 def read_meshio(path, *, scalar: str | None = None, validate: bool = True, file_format: str | None = None) -> TetMesh:
     """Read a mesh through meshio (``.vtu``, ``.vtk``, ``.msh``, ...).
 
+    Hexahedra, wedges, pyramids (and voxels, quadratic cells by their corners) are split
+    into tetrahedra conformingly, cell data becomes point data as VTK's CellDataToPointData
+    makes it (:mod:`celproj.mesh.convert`; the mesh's ``notes`` say so).
+
     Parameters
     ----------
     path : str or Path
     scalar : str, optional
-        Point field to render; default: the first scalar point field (vector fields give a
-        ``<name>_magnitude`` field), or a zero field named ``"zero"`` when there is none.
+        Field to render; default: the first scalar point field (vector fields give a
+        ``<name>_magnitude`` field), then the converted cell fields, or a zero field named
+        ``"zero"`` when there is none.
     validate : bool
         Run :func:`celproj.mesh.validate.validate`.
     file_format : str, optional
@@ -476,45 +481,19 @@ def read_meshio(path, *, scalar: str | None = None, validate: bool = True, file_
     if not path.exists():
         raise MeshError(f"{path}: no such file")
     m = _meshio_read(path, file_format)
-    tets, other = [], []
-    for block in m.cells:
-        if block.type in ("tetra", "tetra10"):
-            tets.append(np.asarray(block.data)[:, :4])
-        elif block.type in _VOLUME_TYPES:
-            other.append(f"{len(block.data)} {block.type}")
-    if other:
-        raise MeshError(f"{path}: only tetrahedral cells are supported, the file also has {', '.join(other)} "
-                        f"cells (split them into tetrahedra first)")
-    if not tets:
-        raise MeshError(f"{path}: no tetrahedral cells")
-    cells = np.concatenate(tets).astype(np.int64)
-    fields = {}
-    for k, v in m.point_data.items():
-        v = np.asarray(v, dtype=np.float64)
-        if v.ndim == 1 or (v.ndim == 2 and v.shape[1] == 1):
-            fields[k] = v.reshape(-1)
-        elif v.ndim == 2:
-            fields[f"{k}_magnitude"] = np.sqrt((v * v).sum(axis=1))
-    if scalar is None:
-        if not fields:
-            cell_fields = sorted(getattr(m, "cell_data", None) or {})
-            what = (f"only cell data ({', '.join(cell_fields)}), which celproj does not render "
-                    f"(it interpolates point data over each cell)" if cell_fields else
-                    "no point data")
-            warnings.warn(f"{path.name}: {what}: rendering a constant zero field 'zero' (the "
-                          f"image shows only the mesh's extent)", MeshRepairWarning, stacklevel=2)
-            fields["zero"] = np.zeros(len(m.points))
-        scalar = next(iter(fields))
-    if scalar not in fields:
-        raise MeshError(f"{path}: no point field {scalar!r}; available: {', '.join(fields) or 'none'}")
-    pts = np.asarray(m.points, dtype=np.float64)
-    if pts.shape[1] == 2:
+    from .convert import from_meshio
+    if not any(b.type in _VOLUME_TYPES for b in m.cells) and \
+            not any(b.type in ("tetra", "tetra10") for b in m.cells):
+        raise MeshError(f"{path}: no volume cells (tetrahedra, hexahedra, wedges, pyramids)")
+    if np.asarray(m.points).ndim == 2 and np.asarray(m.points).shape[1] == 2:
         raise MeshError(f"{path}: 2D points; a tetrahedral mesh needs 3D points")
-    mesh = TetMesh(pts, cells, fields[scalar], fields, scalar, path.name)
-    if validate:
-        from .validate import validate as _validate
-        mesh = _validate(mesh)
-    return mesh
+    try:
+        return from_meshio(m, scalar, name=path.name, validate=validate)
+    except MeshError as exc:
+        text = str(exc)
+        if text.startswith(path.name + ":"):
+            text = text[len(path.name) + 1:].strip()
+        raise MeshError(f"{path}: {text}") from None
 
 
 def _meshio_read(path: Path, file_format):

@@ -71,6 +71,9 @@ class TetMesh:
         Name of the rendered field (``"scalar"`` unless a reader chose one).
     name : str
         Free-form description (file name, generator call).
+    notes : tuple of str
+        What was done to the data on its way in (cells split, cell data converted); a
+        render's ``stats["notes"]`` repeats them.
 
     Notes
     -----
@@ -86,6 +89,7 @@ class TetMesh:
     point_data: dict = field(default_factory=dict)
     scalar_name: str = "scalar"
     name: str = ""
+    notes: tuple = ()
 
     def __post_init__(self):
         self.points = np.ascontiguousarray(self.points, dtype=np.float64)
@@ -114,6 +118,7 @@ class TetMesh:
                                 f"({self.points.shape[0]}), got {v.shape[0]}")
             pd[str(k)] = v
         self.point_data = pd
+        self.notes = tuple(str(n) for n in self.notes)
         self._cache = {}
 
     # ------------------------------------------------------------------ sizes
@@ -188,13 +193,14 @@ class TetMesh:
         fields.setdefault(self.scalar_name, self.scalars)
         if name not in fields:
             raise MeshError(f"no point field {name!r}; available: {', '.join(sorted(fields))}")
-        m = TetMesh(self.points, self.cells, fields[name], fields, name, self.name)
+        m = TetMesh(self.points, self.cells, fields[name], fields, name, self.name, self.notes)
         m._cache = {k: v for k, v in self._cache.items() if k in ("max_edge",)}
         return m
 
     def with_cells(self, cells: np.ndarray) -> "TetMesh":
         """The same points and fields with another cell array."""
-        return TetMesh(self.points, cells, self.scalars, self.point_data, self.scalar_name, self.name)
+        return TetMesh(self.points, cells, self.scalars, self.point_data, self.scalar_name,
+                       self.name, self.notes)
 
     def connectivity(self, convention: str = "standard"):
         """Cached :class:`celproj.mesh.connectivity.Connectivity` of this mesh (see that module)."""

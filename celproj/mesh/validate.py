@@ -397,5 +397,6 @@ def validate(mesh: TetMesh, *, fix_orientation: bool = True, drop_degenerate: bo
     if new_cells is cells and points is mesh.points:
         work = mesh
     else:
-        work = TetMesh(points, new_cells, scalars, pdata, mesh.scalar_name, mesh.name)
+        work = TetMesh(points, new_cells, scalars, pdata, mesh.scalar_name, mesh.name,
+                       mesh.notes)
     return (work, rep) if return_report else work

@@ -181,7 +181,8 @@ class Renderer:
         self._arrays: dict = {}
         self._edge_attribs: dict = {}
         self.mesh_label = "default scene (combustion chamber)" if mesh is None else \
-            (str(mesh) if not isinstance(mesh, TetMesh) else (self.mesh.name or "TetMesh"))
+            (str(mesh) if isinstance(mesh, (str, bytes)) or hasattr(mesh, "__fspath__")
+             else (self.mesh.name or "TetMesh"))
 
     def arrays(self, s_range, recentre="auto"):
         """The vertex arrays for the scalar mapping ``s_range`` (cached), relative to the origin
@@ -535,7 +536,7 @@ class Renderer:
             "engines": dict(ctx.engine_draws),
             "left_out": left_out,
             "forced": run.forced,
-            "notes": notes,
+            "notes": list(self.mesh.notes) + notes,
         }
 
     def _render_reference(self, setup, cam, w, h, t_start, tol, progress, req, table_size):
@@ -581,7 +582,7 @@ class Renderer:
             "cells_per_second": round(self.mesh.n_cells / max(times["total"], 1e-9), 1),
             "reference": scalar,
             "left_out": ["the emulated pipeline (exact float64 ray casting, celproj.reference)"],
-            "notes": [],
+            "notes": list(self.mesh.notes),
         }
         return RenderResult(np.ascontiguousarray(img, np.float32), stats, cam, "float64")
 

@@ -620,7 +620,7 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
         "times": {k: round(v, 6) for k, v in times.items()},
         "left_out": [] if reentry or tex.convex else
         ["re-entry of rays into the non-convex mesh (reentry=False)"],
-        "notes": [],
+        "notes": list(getattr(m, "notes", ())),
     }
     if ended["stuck"]:
         stats["notes"].append(f"{ended['stuck']} rays stopped after {STUCK_STEPS} steps in a "

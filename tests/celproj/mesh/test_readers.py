@@ -268,12 +268,19 @@ def test_meshio_roundtrip(tmp_path, ext):
     np.testing.assert_allclose(r.scalars, m.scalars * 2)
 
 
-def test_meshio_rejects_hexahedra(tmp_path):
+def test_meshio_hexahedra_are_split(tmp_path):
+    # Before: refused ("split them into tetrahedra first"); now split conformingly
+    # (celproj.mesh.convert): 12 tetrahedra around the vertex mean, the field's mean there.
     import meshio
     pts = np.array([[0, 0, 0], [1, 0, 0], [1, 1, 0], [0, 1, 0], [0, 0, 1], [1, 0, 1], [1, 1, 1], [0, 1, 1]], float)
-    meshio.write(tmp_path / "h.vtu", meshio.Mesh(pts, [("hexahedron", np.arange(8)[None])]))
-    with pytest.raises(MeshError, match="only tetrahedral cells are supported.*1 hexahedron"):
-        read_meshio(tmp_path / "h.vtu")
+    meshio.write(tmp_path / "h.vtu", meshio.Mesh(pts, [("hexahedron", np.arange(8)[None])],
+                                                 point_data={"f": np.arange(8.0)}))
+    r = read_meshio(tmp_path / "h.vtu")
+    assert r.n_cells == 12 and r.n_points == 9
+    np.testing.assert_allclose(r.points[8], [0.5, 0.5, 0.5])
+    assert r.scalars[8] == pytest.approx(3.5)
+    assert r.signed_volumes().sum() == pytest.approx(1.0) and np.all(r.signed_volumes() > 0)
+    assert any("1 hexahedron cells split into tetrahedra" in n for n in r.notes)
 
 
 def test_meshio_unreadable(tmp_path):
@@ -299,14 +306,18 @@ def test_meshio_corrupt_file_gives_the_reason(tmp_path):
         read_meshio(tmp_path / "m.unknownext")
 
 
-def test_meshio_cell_data_only_is_announced(tmp_path):
+def test_meshio_cell_data_becomes_point_data(tmp_path):
+    # Before: only cell data was announced and a zero field rendered; now it is converted as
+    # vtkCellDataToPointData does (the mean over the cells using each point) and noted.
     import meshio
     m = box(1)
     meshio.write(tmp_path / "c.vtu", meshio.Mesh(m.points, [("tetra", m.cells)],
                                                  cell_data={"pressure": [np.arange(5.0)]}))
-    with pytest.warns(MeshRepairWarning, match=r"only cell data \(pressure\).*constant zero"):
-        r = read_meshio(tmp_path / "c.vtu")
-    assert r.scalar_name == "zero"
+    r = read_meshio(tmp_path / "c.vtu")
+    assert r.scalar_name == "pressure"
+    want = [np.mean([k for k in range(5) if v in m.cells[k]]) for v in range(m.n_points)]
+    np.testing.assert_allclose(r.scalars, want)
+    assert any("CellDataToPointData" in n for n in r.notes)
 
 
 def test_meshio_without_fields_and_vector_field(tmp_path):
