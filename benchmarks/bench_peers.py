@@ -123,7 +123,7 @@ def _vtk(kind, mesh, cam, size, repeats):
     # celproj's orbit camera as VTK's: the eye on the modelview's +z axis, 2 radii away
     mv = np.asarray(cam.modelview, np.float64)
     rot = mv[:3, :3]
-    b = np.asarray(mesh.bounds, np.float64).reshape(2, 3)
+    b = mesh.corners
     centre = b.mean(axis=0)
     radius = 0.5 * float(np.linalg.norm(b[1] - b[0]))
     c = ren.GetActiveCamera()

@@ -176,7 +176,7 @@ class ReferenceSetup:
         self.boundary_vertices = np.ascontiguousarray(bv, dtype=np.int64)
         self.boundary_cell = bc.astype(np.int64)
         self.boundary_face = bf.astype(np.int64)
-        b = mesh.bounds
+        b = mesh.corners
         self.diagonal = float(np.linalg.norm(b[1] - b[0])) if mesh.n_points else 0.0
 
 

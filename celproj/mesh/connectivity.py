@@ -360,7 +360,8 @@ def _is_convex(conn: Connectivity, mesh: TetMesh, rel_tol: float) -> bool:
     c, f = conn.boundary_faces[:, 0], conn.boundary_faces[:, 1]
     n = conn.normals[c, f]
     d = conn.offsets[c, f]
-    diag = float(np.linalg.norm(mesh.bounds[1] - mesh.bounds[0]))
+    c = mesh.corners
+    diag = float(np.linalg.norm(c[1] - c[0]))
     tol = rel_tol * diag
     P = mesh.points
     h01 = np.einsum("ij,ij->i", n[f0], P[third[i1]]) - d[f0]

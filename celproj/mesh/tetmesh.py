@@ -24,10 +24,30 @@ import numpy as np
 from ..errors import MeshError, MeshQualityWarning, MeshRepairWarning, format_indices
 
 __all__ = ["TetMesh", "MeshError", "MeshRepairWarning", "MeshQualityWarning",
-           "TET_EDGES", "format_indices", "as_vtk_bounds", "as_corner_bounds"]
+           "TET_EDGES", "format_indices", "as_vtk_bounds", "as_corner_bounds", "VtkBounds"]
 
 #: The six edges of a tetrahedron as local vertex pairs.
 TET_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]], dtype=np.int64)
+
+
+class VtkBounds(np.ndarray):
+    """A ``(6,)`` float64 array of bounds in VTK's order (:attr:`TetMesh.bounds`) that warns
+    when reshaped to ``(2, 3)``: that was how callers read the corners when
+    :attr:`TetMesh.bounds` was the ``(2, 3)`` array, and with VTK's order it mixes the axes
+    (use :attr:`TetMesh.corners` or :func:`as_corner_bounds`)."""
+
+    def __new__(cls, values):
+        return np.asarray(values, dtype=np.float64).reshape(6).view(cls)
+
+    def reshape(self, *shape, **kw):
+        want = shape[0] if len(shape) == 1 and isinstance(shape[0], tuple) else shape
+        if tuple(want) in ((2, 3), (2, -1), (-1, 3)):
+            import warnings
+            warnings.warn("TetMesh.bounds is in VTK's order (xmin, xmax, ymin, ymax, zmin, "
+                          "zmax) now: reshape(2, 3) does not give the min and max corners; "
+                          "use TetMesh.corners (or celproj.mesh.tetmesh.as_corner_bounds)",
+                          FutureWarning, stacklevel=2)
+        return np.asarray(self).reshape(*shape, **kw)
 
 
 def as_corner_bounds(bounds) -> np.ndarray:
@@ -137,7 +157,20 @@ class TetMesh:
     # ------------------------------------------------------------- derived data
     @property
     def bounds(self) -> np.ndarray:
-        """``(2, 3)`` float64: minimum and maximum corner of the bounding box."""
+        """``(6,)`` float64 in VTK's order: ``(xmin, xmax, ymin, ymax, zmin, zmax)`` (as
+        vtkDataSet::GetBounds and PyVista's ``bounds``).
+
+        Until celproj 0.x this was the ``(2, 3)`` array of the min and max corners, now
+        :attr:`corners`. Every celproj function that takes bounds accepts either form
+        (:func:`as_corner_bounds`); ``mesh.bounds.reshape(2, 3)``, the old way to be sure of
+        the corners, now warns (FutureWarning), since it would mix the axes.
+        """
+        return VtkBounds(as_vtk_bounds(self.corners))
+
+    @property
+    def corners(self) -> np.ndarray:
+        """``(2, 3)`` float64: minimum and maximum corner of the bounding box (what
+        :attr:`bounds` was before it took VTK's order)."""
         return np.stack([self.points.min(axis=0), self.points.max(axis=0)])
 
     @property

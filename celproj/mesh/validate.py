@@ -291,7 +291,7 @@ def validate(mesh: TetMesh, *, fix_orientation: bool = True, drop_degenerate: bo
         zero = (np.abs(vol) <= zero_tol * emax ** 3) | repeated
         q = _quality(vol, l2sum)
     if np.all(zero):
-        span = mesh.bounds[1] - mesh.bounds[0]
+        span = mesh.corners[1] - mesh.corners[0]
         flat = [a for a, d in zip("xyz", span) if d == 0]
         if len(flat) == 3:
             how = "the vertices coincide"

@@ -516,9 +516,8 @@ def load_tf(tf, mesh, *, scalar_range=None, unit_distance=None):
         try:
             if unit_distance is not None:
                 return preset(tf, (lo, hi), ramp=True, unit_distance=unit_distance)
-            b = np.asarray(mesh.bounds, np.float64)
             from ..mesh.tetmesh import as_corner_bounds
-            b = as_corner_bounds(b)
+            b = as_corner_bounds(mesh.bounds)
             diag = float(np.linalg.norm(b[1] - b[0])) or 1.0
             return preset(tf, (lo, hi), extinction=DEFAULT_EXTINCTION / diag, ramp=True)
         except TransferFunctionError:

@@ -64,7 +64,7 @@ def check_float32_range(mesh: TetMesh, origin) -> None:
     """Raise ValueError if ``mesh``, relative to ``origin``, does not fit the float32 vertex
     arrays (coordinates beyond :data:`FLOAT32_LIMIT`, or a longest edge below its reciprocal:
     module docstring)."""
-    b = np.asarray(mesh.bounds, np.float64).reshape(2, 3) - np.asarray(origin, np.float64)
+    b = mesh.corners - np.asarray(origin, np.float64)
     far = float(np.abs(b).max())
     d = mesh.max_edge_length()
     if not far <= FLOAT32_LIMIT:
@@ -106,8 +106,9 @@ def recentre_origin(bounds, mode="auto") -> np.ndarray:
     ValueError
         An unknown mode, or non-finite bounds.
     """
+    from ..mesh.tetmesh import as_corner_bounds
     mode = recentre_mode(mode)
-    b = np.asarray(bounds, np.float64).reshape(2, 3)
+    b = as_corner_bounds(bounds)
     if not np.all(np.isfinite(b)):
         raise ValueError("recentre: the mesh bounds are not finite")
     if mode == "off":

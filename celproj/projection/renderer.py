@@ -170,7 +170,7 @@ class Renderer:
             raise RenderError("the mesh has no cells")
         if not self.mesh.max_edge_length() > 0:
             # every cell is a point: nothing to project, and no length D to scale by
-            b = self.mesh.bounds
+            b = self.mesh.corners
             span = float(np.max(b[1] - b[0]))
             raise RenderError(
                 f"all {self.mesh.n_cells} cells have zero size: " +
@@ -274,7 +274,7 @@ class Renderer:
         req = ModelRequest(tf=opts.tf, iso=opts.iso, lights=opts.lights, path=opts.path,
                            scalar_range=mesh.scalar_range, options=dict(opts.model_options),
                            default_tf=lambda: default_tf(mesh),
-                           bounds=np.asarray(mesh.bounds, np.float64).reshape(2, 3),
+                           bounds=mesh.corners,
                            edge_fix=opts.edge_fix, origin=opts.origin)
         try:
             setup = model_setup(opts.model, req)

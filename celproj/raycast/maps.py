@@ -153,7 +153,7 @@ def encode_mesh(mesh: TetMesh, cells_per_row: int | None = None,
     # Positions relative to the mesh centre and the scalar mapped to [0, 1] of s_range, in
     # float64 before float32 (as celproj.projection.attributes does for the cell projection): float32
     # positions near 1e6 keep 0.0625, raw scalars 1 + 1e-9 s keep nothing of s.
-    org = (np.asarray(mesh.bounds, np.float64).mean(axis=0) if origin is None else
+    org = (mesh.corners.mean(axis=0) if origin is None else
            np.asarray(origin, np.float64).reshape(3))
     lo, hi = (mesh.scalar_range if s_range is None else
               (float(s_range[0]), float(s_range[1])))
@@ -219,7 +219,8 @@ def perspective_camera(bounds, width: int, height: int, azimuth: float = 30.0,
     """A perspective view (glFrustum) of the box ``bounds`` from the orbit direction of
     :meth:`Camera.orbit`, at ``distance`` from the centre (default: the bounding sphere fits
     the vertical field of view ``fov_y`` degrees)."""
-    b = np.asarray(bounds, np.float64).reshape(2, 3)
+    from ..mesh.tetmesh import as_corner_bounds
+    b = as_corner_bounds(bounds)
     centre = b.mean(axis=0)
     radius = 0.5 * float(np.linalg.norm(b[1] - b[0])) or 1.0
     half = np.radians(fov_y) / 2.0

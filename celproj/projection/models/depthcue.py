@@ -37,7 +37,8 @@ FAR_WEIGHT = 0.25
 
 
 def _sphere(bounds):
-    b = np.asarray(bounds, np.float64).reshape(2, 3)
+    from ...mesh.tetmesh import as_corner_bounds
+    b = as_corner_bounds(bounds)
     centre = b.mean(axis=0)
     radius = 0.5 * float(np.linalg.norm(b[1] - b[0]))
     return centre, (radius if radius > 0 else 1.0)

@@ -33,7 +33,23 @@ def test_unit_tet_geometry():
     np.testing.assert_allclose(el, [1, 1, 1, np.sqrt(2), np.sqrt(2), np.sqrt(2)])
     assert m.max_edge_length() == pytest.approx(np.sqrt(2))
     np.testing.assert_allclose(m.centroids()[0], [0.25, 0.25, 0.25])
-    np.testing.assert_allclose(m.bounds, [[0, 0, 0], [1, 1, 1]])
+    np.testing.assert_allclose(m.corners, [[0, 0, 0], [1, 1, 1]])
+    # VTK's order (xmin, xmax, ymin, ymax, zmin, zmax); the (2, 3) array is m.corners
+    np.testing.assert_allclose(m.bounds, [0, 1, 0, 1, 0, 1])
+
+
+def test_bounds_are_vtks_order_and_warn_when_read_as_corners():
+    from celproj.mesh.tetmesh import as_corner_bounds, as_vtk_bounds
+    m = TetMesh([[0, 5, 2], [1, 5, 2], [0, 7, 2], [0, 5, 9.0]], [[0, 1, 2, 3]], np.zeros(4))
+    np.testing.assert_array_equal(m.bounds, [0, 1, 5, 7, 2, 9])
+    np.testing.assert_array_equal(m.corners, [[0, 5, 2], [1, 7, 9]])
+    np.testing.assert_array_equal(as_corner_bounds(m.bounds), m.corners)
+    np.testing.assert_array_equal(as_corner_bounds(m.corners), m.corners)
+    np.testing.assert_array_equal(as_vtk_bounds(m.corners), m.bounds)
+    with pytest.warns(FutureWarning, match="TetMesh.corners"):
+        m.bounds.reshape(2, 3)              # the old way to the corners now mixes the axes
+    with pytest.raises(ValueError, match="VTK's 6 numbers"):
+        as_corner_bounds([1, 2, 3])
 
 
 def test_with_scalar():

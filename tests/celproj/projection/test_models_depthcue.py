@@ -133,7 +133,7 @@ def test_reference_path_measures_depth_as_the_model_does():
     ref = celproj.render(mesh, path="reference", **kw)
     opts = ref.stats["settings"]["reference_options"]
     assert opts["depth_cue_sampling"] == "front"
-    np.testing.assert_allclose(opts["depth_reference"], mesh.bounds.reshape(2, 3).mean(axis=0))
+    np.testing.assert_allclose(opts["depth_reference"], mesh.corners.mean(axis=0))
     err = np.abs(flt.pixels.astype(np.float64) - ref.pixels)
     assert flt.pixels.max() > 0.05                            # something to compare
     assert err.max() < 0.01 and np.quantile(err, 0.995) < 1e-3 and err.mean() < 5e-5
