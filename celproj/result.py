@@ -55,21 +55,32 @@ class RenderResult:
             return self.image[..., :3].copy()
         return self.rgb_over()
 
-    def save(self, path, attributes: dict | None = None) -> None:
-        """Write a PNG (8-bit RGB of :meth:`display_image`) or an EXR (float RGBA of the
-        framebuffer, associated alpha), atomically (an existing file is replaced only by a
-        complete one)."""
+    def save(self, path, attributes: dict | None = None, *, background=None,
+             transparent: bool = False) -> None:
+        """Write the image, atomically (an existing file is replaced only by a complete one),
+        in the format of the extension: any OpenImageIO writes (:mod:`celproj.output`).
+
+        ``.png`` (8-bit RGB of :meth:`display_image`) and ``.exr`` (float RGBA of the
+        framebuffer, associated alpha) by default; ``background`` (R, G, B) composites over
+        that colour instead of black (for the absorption model: the light behind, default
+        white); ``transparent`` writes RGBA (the colour with its coverage as alpha) where the
+        format has alpha (PNG, TIFF, EXR, ...).
+        """
         from gpuemu.imageio import write_image
+
+        from .output import parse_colour, write_result
 
         ext = Path(path).suffix.lower()
         attrs = {"celproj:settings": _short_settings(self.stats)}
         attrs.update(attributes or {})
-        if ext == ".png":
+        if background is not None:
+            background = parse_colour(background)
+        if background is None and not transparent and ext == ".png":
             write_image(path, self.display_image(), attrs)
-        elif ext == ".exr":
+        elif background is None and not transparent and ext == ".exr":
             write_image(path, self.image, attrs, pixel_type="float")
         else:
-            raise RenderError(f"output must end in .png or .exr, got {str(path)!r}")
+            write_result(self, path, attrs, background=background, transparent=transparent)
 
     def _repr_png_(self) -> bytes:
         import os

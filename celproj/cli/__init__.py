@@ -91,7 +91,15 @@ def _add_render_arguments(r: argparse.ArgumentParser) -> None:
                    help="mesh file (.off, PLOT3D .xyz with its q file, meshio formats); "
                         "default: the embedded combustion chamber")
     r.add_argument("-o", "--output", default="celproj.png", metavar="OUT",
-                   help="image file, .png (8-bit) or .exr (float); default celproj.png")
+                   help="image file in any format OpenImageIO writes, by its extension: .png "
+                        "(8-bit), .exr (float RGBA), .tif, .jpg, .bmp, .tga, .webp, .hdr, ...; "
+                        "default celproj.png")
+    r.add_argument("--background", default=None, metavar="COLOUR",
+                   help="background colour: R,G,B in [0, 1], #rrggbb or a colour name "
+                        "(default black; white for --model absorption)")
+    r.add_argument("--transparent", action="store_true",
+                   help="RGBA with the coverage as alpha (PNG, TIFF, EXR, ...; models ea "
+                        "and iso)")
     r.add_argument("--size", default=None, metavar="WxH", help="image size (default 256x256)")
     r.add_argument("--path", default="geforce3", choices=ALL_PATHS + EXTRA_PATHS,
                    help="fragment stage: the GeForce3/4 or Radeon 8500 programs, exact float "
@@ -297,6 +305,7 @@ def _render_and_save(args, warn):
     """Check the arguments and the output file, load the mesh, render, write the image."""
     from gpuemu.imageio import check_writable
 
+    from ..errors import RenderError
     from ..projection.camera import ViewCamera, load_camera
     from ..projection.renderer import Renderer
 
@@ -309,9 +318,14 @@ def _render_and_save(args, warn):
             raise _ArgError(f"--light wants X,Y,Z (non-zero) or X,Y,Z,R,G,B, got {text!r}")
         d = np.asarray(v[:3], np.float64)
         lights.append((d / np.linalg.norm(d), np.asarray(v[3:] or (1.0, 1.0, 1.0))))
-    ext = args.output.lower().rsplit(".", 1)[-1] if "." in args.output else ""
-    if ext not in ("png", "exr"):
-        raise _ArgError(f"-o wants a .png or .exr file, got {args.output!r}")
+    from ..output import check_output, parse_colour
+    try:
+        check_output(args.output, args.transparent)
+    except RenderError as exc:
+        raise _ArgError(f"-o: {exc}") from None
+    background = parse_colour(args.background) if args.background is not None else None
+    if background is not None and args.transparent:
+        raise _ArgError("--background and --transparent exclude each other")
     # Before the render, not after it: a missing, non-folder or unwritable destination.
     try:
         check_writable(args.output)
@@ -348,7 +362,11 @@ def _render_and_save(args, warn):
                    scalar_range=_floats(args.range, "--range", 2) if args.range else None,
                    unit_distance=args.unit_distance)
     res.stats["settings"]["output"] = args.output
-    res.save(args.output)
+    if background is not None:
+        res.stats["settings"]["background"] = list(background)
+    if args.transparent:
+        res.stats["settings"]["transparent"] = True
+    res.save(args.output, background=background, transparent=args.transparent)
     return res
 
 
@@ -417,11 +435,19 @@ def _jsonable(o):
     return str(o)
 
 
+def _gpuemu_version() -> str:
+    import gpuemu
+    return gpuemu.__version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     _load_hooks()
     p = argparse.ArgumentParser(prog="celproj", description="View-independent cell projection "
                                 "of tetrahedral meshes on the emulated 2002 pipeline. "
                                 "Without a command: render the default scene.")
+    from .. import __version__
+    p.add_argument("--version", action="version",
+                   version=f"celproj {__version__} (gpuemu {_gpuemu_version()})")
     sub = p.add_subparsers(dest="command")
     r = sub.add_parser("render", help="render a mesh (the default command)")
     _add_render_arguments(r)
@@ -483,7 +509,7 @@ def main(argv=None) -> int:
     argv = _attach_negative_values(parser, argv)
     commands = {"render", "vertex-demo", *_SUBCOMMANDS}
     # No command (or only render options): the default job is `render`.
-    if not argv or (argv[0] not in commands and argv[0] not in ("-h", "--help")):
+    if not argv or (argv[0] not in commands and argv[0] not in ("-h", "--help", "--version")):
         argv = ["render"] + argv
     try:
         args = parser.parse_args(argv)

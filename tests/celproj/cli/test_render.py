@@ -80,7 +80,7 @@ def test_camera_file_gives_the_same_matrices(mesh_file, tmp_path, capsys):
     (["--iso", "a,b"], "--iso"),
     (["--tf", "nonexistent-preset"], "not a preset"),
     (["--table-size", "100"], "power of two"),
-    (["-o", "x.jpg"], ".png or .exr"),
+    (["-o", "x.notanimage"], "no image format for .notanimage"),   # .jpg is written now
     (["--model", "xray"], "unknown model"),
     (["--light", "0,0,0"], "--light wants"),
     (["--light", "1,2"], "--light wants"),

@@ -110,3 +110,52 @@ def test_range_and_unit_distance_on_the_command_line(mesh_file, tmp_path, capsys
     code, out, err = run(["render", mesh_file, "-o", tmp_path / "r.png", "--size", "8x8",
                           "--tf", "turbo", "--range", "5,1"], capsys)
     assert code == 2 and "scalar range" in err
+
+
+def test_version(capsys):
+    import celproj
+    code = cli.main(["--version"])
+    assert code == 0 and capsys.readouterr().out.strip().startswith(f"celproj {celproj.__version__}")
+
+
+def test_every_openimageio_format_by_extension_background_and_transparent(mesh_file, tmp_path,
+                                                                          capsys):
+    exr = tmp_path / "f.exr"
+    code, out, err = run(["render", mesh_file, "-o", exr, "--size", "12x10", "--path", "float"],
+                         capsys)
+    assert code == 0, err
+    fb, _ = read_image(exr)                     # the framebuffer, associated alpha
+    bg = np.array([0.2, 0.4, 0.8])
+    over = np.clip(fb[..., :3] + (1 - fb[..., 3:]) * bg, 0, 1)
+    for ext in (".tif", ".jpg", ".bmp", ".tga"):
+        p = tmp_path / f"f{ext}"
+        code, out, err = run(["render", mesh_file, "-o", p, "--size", "12x10", "--path", "float",
+                              "--background", "0.2,0.4,0.8"], capsys)
+        assert code == 0, err
+        img, _ = read_image(p)
+        assert img.shape[:2] == (10, 12)
+        diff = np.abs(img[..., :3].astype(float) - over * 255)
+        if ext == ".jpg":            # lossy, chroma subsampled: on average
+            assert diff.mean() < 8, diff.mean()
+        else:
+            assert diff.max() <= 0.5, (ext, diff.max())
+    # transparent PNG: straight alpha (colour / alpha), the coverage as alpha
+    p = tmp_path / "t.png"
+    code, out, err = run(["render", mesh_file, "-o", p, "--size", "12x10", "--path", "float",
+                          "--transparent"], capsys)
+    assert code == 0, err
+    img, _ = read_image(p)
+    assert img.shape == (10, 12, 4)
+    a = fb[..., 3]
+    np.testing.assert_allclose(img[..., 3], a * 255, atol=0.5)
+    inside = a > 0.2
+    np.testing.assert_allclose(img[..., :3][inside] / 255.0,
+                               fb[..., :3][inside] / a[inside][:, None], atol=1.5 / 255 / 0.2)
+    code, out, err = run(["render", mesh_file, "-o", tmp_path / "t.jpg", "--transparent"], capsys)
+    assert code == 2 and "no alpha channel" in err
+    code, out, err = run(["render", mesh_file, "-o", tmp_path / "t.png", "--transparent",
+                          "--model", "absorption"], capsys)
+    assert code == 2 and "transmittance" in err
+    code, out, err = run(["render", mesh_file, "-o", tmp_path / "t.png", "--background", "2,0,0"],
+                         capsys)
+    assert code == 2 and "[0, 1]" in err
