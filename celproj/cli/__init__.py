@@ -33,7 +33,7 @@ HOOK_MODULES: tuple = ()
 def _load_hooks() -> None:
     import importlib
 
-    from . import debug_pixel, report  # noqa: F401  (importing them registers their commands)
+    from . import debug_pixel, info, report  # noqa: F401  (importing them registers their commands)
 
     for mod in HOOK_MODULES:
         try:
