@@ -1,6 +1,7 @@
 """Exact reference renderer: a float64 ray caster through the tetrahedral mesh (``--path reference``).
 
-Every pixel casts one orthographic ray and walks it cell by cell, as the ray-casting report
+Every pixel casts one ray (orthographic, or from the eye for a perspective camera) and walks it
+cell by cell, as the ray-casting report
 (seed 000) describes: in the current cell ``t`` entered through face ``f``, the exit is the
 face ``i != f`` with ``n_{t,i} . r > 0`` and the smallest ray parameter
 ``lambda_i = lambda + (a_{t,i} - n_{t,i} . x) / (n_{t,i} . r)``; the walk continues in the
@@ -15,7 +16,9 @@ Image conventions (shared with the emulated renderer): the image is the camera's
 ``image[j, i]`` is window pixel ``(vx + i, vy + j)`` (rows bottom to top, like GL's
 ``ReadPixels``), its ray passes through the window point ``(vx + i + 0.5, vy + j + 0.5)``; the
 ray runs from the near to the far clipping plane along ``r = -towards_viewer()`` (model
-coordinates, unit length, so ray parameters are lengths in mesh units), and colours are
+coordinates, unit length, so ray parameters are lengths in mesh units; a perspective camera's
+rays each have their own direction, from the eye through the pixel, :func:`pixel_ray_field`),
+and colours are
 premultiplied (associated) RGBA as :mod:`celproj.optics.optical` defines them.
 """
 from __future__ import annotations
@@ -41,7 +44,8 @@ from .optics.optical import (AbsorptionOnly,
                              get_model)
 from .optics.transfer import TransferFunction
 
-__all__ = ["render_reference", "ReferenceSetup", "prepare_mesh", "pixel_rays", "quadrature_levels",
+__all__ = ["render_reference", "ReferenceSetup", "prepare_mesh", "pixel_rays", "pixel_ray_field",
+           "quadrature_levels",
            "gauss_error_constant", "MODEL_CODES"]
 
 #: Kernel codes of the optical models.
@@ -206,7 +210,10 @@ def pixel_rays(camera: Camera):
     length : float
         Ray parameter of the far plane (model-space distance near to far).
     """
-    mvp, (vx, vy, vw, vh) = _check_camera(camera)
+    mvp, (vx, vy, vw, vh), persp = _check_camera(camera, with_kind=True)
+    if persp:
+        raise ValueError("pixel_rays is the orthographic camera's (one direction); "
+                         "pixel_ray_field gives a perspective camera's rays")
     inv = np.linalg.inv(mvp)
     xn = 2.0 * (np.arange(vw) + 0.5) / vw - 1.0
     yn = 2.0 * (np.arange(vh) + 0.5) / vh - 1.0
@@ -222,22 +229,64 @@ def pixel_rays(camera: Camera):
     return np.ascontiguousarray(origin), d / length, length
 
 
-def _check_camera(camera: Camera):
+def pixel_ray_field(camera: Camera):
+    """Every pixel's ray, orthographic or perspective: from the near plane to the far plane
+    through the pixel centre.
+
+    Returns
+    -------
+    origin : (H, W, 3) float64
+        The ray's point on the near plane (normalised device ``z = -1``).
+    direction : (H, W, 3) float64
+        Unit direction towards the pixel's point on the far plane (``z = +1``): the same for
+        every pixel of an orthographic camera, from the eye through the pixel for a
+        perspective one.
+    length : (H, W) float64
+        Model-space distance from the near to the far point.
+    """
+    mvp, (vx, vy, vw, vh), persp = _check_camera(camera, with_kind=True)
+    if not persp:
+        origin, d, length = pixel_rays(camera)
+        return (origin, np.ascontiguousarray(np.broadcast_to(d, origin.shape)),
+                np.full(origin.shape[:2], length))
+    inv = np.linalg.inv(mvp)
+    xn = 2.0 * (np.arange(vw) + 0.5) / vw - 1.0
+    yn = 2.0 * (np.arange(vh) + 0.5) / vh - 1.0
+    ends = []
+    for z in (-1.0, 1.0):
+        ndc = np.empty((vh, vw, 4))
+        ndc[..., 0] = xn[None, :]
+        ndc[..., 1] = yn[:, None]
+        ndc[..., 2] = z
+        ndc[..., 3] = 1.0
+        o = ndc @ inv.T
+        ends.append(o[..., :3] / o[..., 3:4])
+    d = ends[1] - ends[0]
+    length = np.linalg.norm(d, axis=-1)
+    return (np.ascontiguousarray(ends[0]), np.ascontiguousarray(d / length[..., None]),
+            np.ascontiguousarray(length))
+
+
+def _check_camera(camera: Camera, with_kind: bool = False):
     mv = np.asarray(camera.modelview, np.float64)
     pr = np.asarray(camera.projection, np.float64)
     if mv.shape != (4, 4) or pr.shape != (4, 4):
         raise ValueError("camera matrices must be 4x4")
     if not (np.all(np.isfinite(mv)) and np.all(np.isfinite(pr))):
         raise ValueError("camera matrices must be finite")
-    if abs(pr[3, 3] - 1.0) > 1e-12 or np.any(np.abs(pr[3, :3]) > 1e-12) or np.any(np.abs(mv[3, :3]) > 1e-12):
-        raise ValueError("the reference renderer is orthographic only (like the cell projection): "
-                         "the last rows of the projection and modelview must be (0, 0, 0, 1)")
+    if np.any(np.abs(mv[3, :3]) > 1e-12) or abs(mv[3, 3] - 1.0) > 1e-12:
+        raise ValueError("the modelview's last row must be (0, 0, 0, 1)")
+    persp = abs(pr[3, 3] - 1.0) > 1e-12 or bool(np.any(np.abs(pr[3, :3]) > 1e-12))
+    if persp and abs(np.linalg.det(pr)) == 0.0:
+        raise ValueError("the camera's projection is singular")
     vx, vy, vw, vh = (int(v) for v in camera.viewport)
     if vw <= 0 or vh <= 0:
         raise ValueError(f"viewport must have positive width and height, got {camera.viewport}")
     mvp = pr @ mv
-    if abs(np.linalg.det(mvp[:3, :3])) == 0.0:
+    if abs(np.linalg.det(mvp if persp else mvp[:3, :3])) == 0.0:
         raise ValueError("the camera's modelview-projection is singular")
+    if with_kind:
+        return mvp, (vx, vy, vw, vh), persp
     return mvp, (vx, vy, vw, vh)
 
 
@@ -268,8 +317,15 @@ def _edge(ia, ib, xw, yw, px, py):
 
 
 @jit(fastmath=False)
-def _entries(bv, bcell, bface, xw, yw, lamv, orient, W, H, count_only, ptr, e_lam, e_cell, e_face):
-    """Front-facing boundary triangles covering each pixel centre (two passes: count, fill)."""
+def _entries(bv, bcell, bface, xw, yw, lamv, orient, W, H, count_only, ptr, e_lam, e_cell, e_face,
+             persp, wv, P, org, rdir):
+    """Front-facing boundary triangles covering each pixel centre (two passes: count, fill).
+
+    Orthographic: the entry's ray parameter is the window-space barycentric interpolation of
+    the vertices' (``lamv``, exact: it is affine there). Perspective (``persp``): the
+    barycentrics are made perspective-correct (each divided by its vertex's clip ``w``), which
+    gives the entry point's barycentrics on the model-space triangle exactly; the point is
+    then projected on the pixel's ray (``org``, ``rdir``)."""
     fill = np.zeros(W * H, np.int64)
     total = 0
     for k in range(bv.shape[0]):
@@ -310,11 +366,29 @@ def _entries(bv, bcell, bface, xw, yw, lamv, orient, W, H, count_only, ptr, e_la
                 if count_only:
                     ptr[pid + 1] += 1
                 else:
-                    ssum = eab + ebc + eca
-                    if ssum != 0.0:
-                        lam = (ebc * lamv[a] + eca * lamv[b] + eab * lamv[c]) / ssum
+                    if persp:
+                        ba = ebc / wv[a]
+                        bb = eca / wv[b]
+                        bc = eab / wv[c]
+                        ssum = ba + bb + bc
+                        if ssum != 0.0:
+                            ba /= ssum
+                            bb /= ssum
+                            bc /= ssum
+                        else:
+                            ba = 1.0 / 3.0
+                            bb = 1.0 / 3.0
+                            bc = 1.0 / 3.0
+                        lam = 0.0
+                        for q3 in range(3):
+                            x = ba * P[a, q3] + bb * P[b, q3] + bc * P[c, q3]
+                            lam += (x - org[pid, q3]) * rdir[pid, q3]
                     else:
-                        lam = (lamv[a] + lamv[b] + lamv[c]) / 3.0
+                        ssum = eab + ebc + eca
+                        if ssum != 0.0:
+                            lam = (ebc * lamv[a] + eca * lamv[b] + eab * lamv[c]) / ssum
+                        else:
+                            lam = (lamv[a] + lamv[b] + lamv[c]) / 3.0
                     q = ptr[pid] + fill[pid]
                     fill[pid] += 1
                     e_lam[q] = lam
@@ -324,26 +398,47 @@ def _entries(bv, bcell, bface, xw, yw, lamv, orient, W, H, count_only, ptr, e_la
     return total
 
 
-def _find_entries(setup: ReferenceSetup, mvp, vw, vh, length):
+def _find_entries(setup: ReferenceSetup, mvp, vw, vh, length, persp=False, origin=None,
+                  rdir=None):
     P = setup.points
-    lin, tr = mvp[:3, :3], mvp[:3, 3]
-    clip = P @ lin.T + tr
-    xw = np.ascontiguousarray((clip[:, 0] + 1.0) * (0.5 * vw))
-    yw = np.ascontiguousarray((clip[:, 1] + 1.0) * (0.5 * vh))
-    lamv = np.ascontiguousarray((clip[:, 2] + 1.0) * (0.5 * length))
-    orient = 1.0 if np.linalg.det(lin) > 0 else -1.0
+    if persp:
+        clip = P @ mvp[:3, :3].T + mvp[:3, 3]
+        w = P @ mvp[3, :3] + mvp[3, 3]
+        used = np.unique(setup.boundary_vertices)
+        if used.size and not np.all(w[used] > 0.0):
+            raise ValueError("perspective: part of the mesh is at or behind the eye; the "
+                             "reference renders perspective views with the whole mesh in "
+                             "front of the eye (move the camera out, or use a parallel one)")
+        wv = np.ascontiguousarray(np.where(w > 0.0, w, 1.0))
+        xw = np.ascontiguousarray((clip[:, 0] / wv + 1.0) * (0.5 * vw))
+        yw = np.ascontiguousarray((clip[:, 1] / wv + 1.0) * (0.5 * vh))
+        lamv = np.zeros(P.shape[0])
+        # the map x -> (M x) / w has Jacobian determinant det(M) / w^4: its sign is det(M)'s
+        orient = 1.0 if np.linalg.det(mvp) > 0 else -1.0
+        org = np.ascontiguousarray(origin.reshape(-1, 3))
+        rd = np.ascontiguousarray(rdir.reshape(-1, 3))
+    else:
+        lin, tr = mvp[:3, :3], mvp[:3, 3]
+        clip = P @ lin.T + tr
+        xw = np.ascontiguousarray((clip[:, 0] + 1.0) * (0.5 * vw))
+        yw = np.ascontiguousarray((clip[:, 1] + 1.0) * (0.5 * vh))
+        lamv = np.ascontiguousarray((clip[:, 2] + 1.0) * (0.5 * length))
+        orient = 1.0 if np.linalg.det(lin) > 0 else -1.0
+        wv = np.ones(P.shape[0])
+        org = np.zeros((1, 3))
+        rd = np.zeros((1, 3))
     ptr = np.zeros(vw * vh + 1, np.int64)
     dummy_f = np.empty(0)
     dummy_i = np.empty(0, np.int64)
     _entries(setup.boundary_vertices, setup.boundary_cell, setup.boundary_face, xw, yw, lamv, orient,
-             vw, vh, True, ptr, dummy_f, dummy_i, dummy_i)
+             vw, vh, True, ptr, dummy_f, dummy_i, dummy_i, persp, wv, P, org, rd)
     np.cumsum(ptr, out=ptr)
     n = int(ptr[-1])
     e_lam = np.empty(n)
     e_cell = np.empty(n, np.int64)
     e_face = np.empty(n, np.int64)
     _entries(setup.boundary_vertices, setup.boundary_cell, setup.boundary_face, xw, yw, lamv, orient,
-             vw, vh, False, ptr, e_lam, e_cell, e_face)
+             vw, vh, False, ptr, e_lam, e_cell, e_face, persp, wv, P, org, rd)
     return ptr, e_lam, e_cell, e_face
 
 
@@ -880,7 +975,8 @@ def _render_rows(p0, p1, origin, r, lam_far, zo, z1, ptr, e_lam, e_cell, e_face,
         _insertion_sort_entries(k0, k1, e_lam, e_cell, e_face)
         lev = 0
         while True:
-            _trace(origin[pid, 0], origin[pid, 1], origin[pid, 2], r[0], r[1], r[2], lam_far, zo[pid], z1,
+            _trace(origin[pid, 0], origin[pid, 1], origin[pid, 2], r[pid, 0], r[pid, 1], r[pid, 2],
+                   lam_far[pid], zo[pid], z1[pid],
                    k0, k1, e_lam, e_cell, e_face, normals, offsets, neighbor, nface, grad, gconst, tie_tol,
                    entry_tol, max_steps, model, ts, rgb, tau, assoc, escale, t_stop, deltas[lev], econsts[lev],
                    Zs[lev], gx, gw, g3x, g3w, dmode, near, far, density, continuous, isov, icol, iop, lit, ldir,
@@ -972,7 +1068,10 @@ def render_reference(mesh: TetMesh, camera: Camera, tf: TransferFunction | None 
     ----------
     mesh : TetMesh
     camera : Camera
-        Orthographic (``Camera.orbit`` or any GL-style matrices with last rows (0, 0, 0, 1)).
+        Orthographic (``Camera.orbit`` or any GL-style matrices with last rows (0, 0, 0, 1))
+        or perspective (glFrustum-style projection; the whole mesh in front of the eye):
+        every pixel's ray runs from the near to the far plane through its centre
+        (:func:`pixel_ray_field`).
     tf : TransferFunction
         Colour and extinction per mesh unit (:mod:`celproj.optics.transfer`); not needed for
         isosurfaces.
@@ -1083,20 +1182,23 @@ def render_reference(mesh: TetMesh, camera: Camera, tf: TransferFunction | None 
         isov, icol, iop, lit = np.zeros(0), np.zeros((0, 3)), np.zeros(0), False
     ldir, lcol, amb = _lights(lights, ambient, camera, lit)
 
-    mvp, (vx, vy, vw, vh) = _check_camera(camera)
+    mvp, (vx, vy, vw, vh), persp = _check_camera(camera, with_kind=True)
     setup = prepare_mesh(mesh)
-    origin, r, lam_far = pixel_rays(camera)
+    origin, r, lam_far = pixel_ray_field(camera)
     mv = np.asarray(camera.modelview, np.float64)
     if depth_reference is None:
         zo = -(origin @ mv[2, :3] + mv[2, 3])                  # eye distance at the near plane
-        z1 = float(-(mv[2, :3] @ r))
+        z1 = -(r @ mv[2, :3])
     else:
         c = np.asarray(depth_reference, np.float64).reshape(-1)
         if c.size != 3 or not np.all(np.isfinite(c)):
             raise ValueError("depth_reference must be a finite model-space point (3,)")
-        zo = (origin - c) @ r
-        z1 = 1.0
-    ptr, e_lam, e_cell, e_face = _find_entries(setup, mvp, vw, vh, lam_far)
+        zo = np.einsum("hwk,hwk->hw", origin - c, r)
+        z1 = np.ones(zo.shape)
+    if persp:
+        ptr, e_lam, e_cell, e_face = _find_entries(setup, mvp, vw, vh, None, True, origin, r)
+    else:
+        ptr, e_lam, e_cell, e_face = _find_entries(setup, mvp, vw, vh, float(lam_far.flat[0]))
     deltas, econsts, Zs = quadrature_levels(tol)
     t_stop = 0.5 * tol if code in (0, 2, 4) else -1.0
     if max_steps is None:
@@ -1105,6 +1207,9 @@ def render_reference(mesh: TetMesh, camera: Camera, tf: TransferFunction | None 
 
     npx = vw * vh
     origin_f = np.ascontiguousarray(origin.reshape(npx, 3))
+    r_f = np.ascontiguousarray(r.reshape(npx, 3))
+    lam_f = np.ascontiguousarray(lam_far.reshape(npx))
+    z1_f = np.ascontiguousarray(np.asarray(z1, np.float64).reshape(npx))
     zo_f = np.ascontiguousarray(zo.reshape(npx))
     out = np.zeros((npx, 7))
     bound = np.zeros(npx)
@@ -1114,7 +1219,7 @@ def render_reference(mesh: TetMesh, camera: Camera, tf: TransferFunction | None 
     t_kernel = time.perf_counter()
     for j0 in range(0, vh, tile_rows):
         j1 = min(vh, j0 + tile_rows)
-        _render_rows(j0 * vw, j1 * vw, origin_f, r, lam_far, zo_f, z1, ptr, e_lam, e_cell, e_face,
+        _render_rows(j0 * vw, j1 * vw, origin_f, r_f, lam_f, zo_f, z1_f, ptr, e_lam, e_cell, e_face,
                      setup.normals, setup.offsets, setup.neighbor, setup.neighbor_face, setup.gradient,
                      setup.gradient_constant, setup.tie_tol, entry_tol, int(max_steps), code, ts, rgb, tau,
                      assoc, escale, t_stop, tol, deltas, econsts, Zs, _GX, _GW, _G3X, _G3W, dmode, near, far,

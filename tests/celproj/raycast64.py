@@ -1,5 +1,6 @@
 """A small float64 ray integrator for the renderer's tests, independent of the renderer: the
-rays through the pixel centres of an orthographic camera, their intersection with every
+rays through the pixel centres of an orthographic or perspective camera, their intersection
+with every
 tetrahedron (from planes computed here), and the front-to-back composite of the segment
 values of celproj.optics.optical.segment_integral (the shared float64 ground truth)."""
 from __future__ import annotations
@@ -10,7 +11,9 @@ from celproj.optics.optical import get_model, segment_integral
 
 
 def pixel_rays(cam):
-    """Origins (H, W, 3) on the near plane and the unit direction (3,) into the scene."""
+    """Origins (H, W, 3) on the near plane and the unit direction into the scene: (3,) for an
+    orthographic camera; for a perspective one (H, W, 3), towards the pixel's far-plane point
+    (the ray from the eye through the pixel centre)."""
     x0, y0, w, h = cam.viewport
     mvp = cam.projection @ cam.modelview
     inv = np.linalg.inv(mvp)
@@ -20,6 +23,12 @@ def pixel_rays(cam):
     ndc = np.stack([X, Y, -np.ones_like(X), np.ones_like(X)], -1)
     p = ndc @ inv.T
     p = p[..., :3] / p[..., 3:4]
+    pr = np.asarray(cam.projection, float)
+    if abs(pr[3, 3] - 1) > 1e-12 or np.any(np.abs(pr[3, :3]) > 1e-12):
+        far = np.concatenate([ndc[..., :2], np.ones_like(X)[..., None], np.ones_like(X)[..., None]], -1) @ inv.T
+        far = far[..., :3] / far[..., 3:4]
+        d = far - p
+        return p, d / np.linalg.norm(d, axis=-1, keepdims=True)
     lin = cam.modelview[:3, :3]
     d = np.linalg.solve(lin, [0.0, 0.0, -1.0])
     return p, d / np.linalg.norm(d)
@@ -31,6 +40,10 @@ def cell_segments(mesh, origins, d):
     S = mesh.scalars[mesh.cells]                    # (C, 4)
     o = origins.reshape(-1, 3)
     R, C = o.shape[0], P.shape[0]
+    d = np.asarray(d, float)
+    per_ray = d.ndim > 1
+    if per_ray:
+        d = d.reshape(-1, 3)
     lam_in = np.full((R, C), -np.inf)
     lam_out = np.full((R, C), np.inf)
     for k in range(4):
@@ -41,17 +54,17 @@ def cell_segments(mesh, origins, d):
         sgn = np.sign(np.einsum("ij,ij->i", n, P[:, k] - a))
         n = -n * sgn[:, None]
         off = np.einsum("ij,ij->i", n, a)
-        nd = n @ d                                   # (C,)
+        nd = d @ n.T if per_ray else (n @ d)[None, :]     # (R, C) or (1, C)
+        nd = np.broadcast_to(nd, (R, C))
         num = off[None, :] - o @ n.T                 # (R, C): a - n.p
         with np.errstate(divide="ignore", invalid="ignore"):
-            lam = num / nd[None, :]
+            lam = num / nd
         ent = nd < 0
-        lam_in = np.where(ent[None, :], np.maximum(lam_in, lam), lam_in)
-        lam_out = np.where(~ent[None, :] & (nd != 0), np.minimum(lam_out, lam), lam_out)
+        lam_in = np.where(ent, np.maximum(lam_in, lam), lam_in)
+        lam_out = np.where(~ent & (nd != 0), np.minimum(lam_out, lam), lam_out)
         par = nd == 0
         if par.any():
-            outside = (num[:, par] < 0)
-            lam_out[:, par] = np.where(outside, -np.inf, lam_out[:, par])
+            lam_out = np.where(par & (num < 0), -np.inf, lam_out)
     hit = lam_out > lam_in
     # linear scalar: s(x) = s0 + g.(x - x0), g from the 3x3 system of the edges
     E = P[:, 1:] - P[:, :1]                          # (C, 3, 3)
@@ -60,7 +73,7 @@ def cell_segments(mesh, origins, d):
     lo_ = np.where(hit, lam_out, 0.0)
 
     def s_at(lam):
-        x = o[:, None, :] + lam[..., None] * d       # (R, C, 3)
+        x = o[:, None, :] + lam[..., None] * (d[:, None, :] if per_ray else d)   # (R, C, 3)
         return S[None, :, 0] + np.einsum("rcj,cj->rc", x - P[None, :, 0], g)
 
     return li, lo_, s_at(li), s_at(lo_), hit
@@ -110,6 +123,7 @@ def edge_distance_px(mesh, cam):
     x0, y0, w, h = cam.viewport
     mvp = cam.projection @ cam.modelview
     pts = np.c_[mesh.points, np.ones(len(mesh.points))] @ mvp.T
+    pts = pts / pts[:, 3:4]                          # 1 for orthographic cameras
     win = np.stack([(pts[:, 0] + 1) * w / 2, (pts[:, 1] + 1) * h / 2], -1)
     e = np.unique(np.sort(mesh.cells[:, TET_EDGES].reshape(-1, 2), axis=1), axis=0)
     a, b = win[e[:, 0]], win[e[:, 1]]

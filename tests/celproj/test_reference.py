@@ -677,9 +677,11 @@ def test_bad_input_gives_clear_errors():
         render_reference(mesh, cam, const_tf(), tol=0.0)
     with pytest.raises(ValueError, match="TransferFunction"):
         render_reference(mesh, cam, None, "ea")
-    persp = Camera(cam.modelview, np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, -1, -0.2], [0, 0, -1, 0.0]]),
+    # perspective renders (tests/celproj/test_reference_perspective.py), but not with the eye
+    # inside the mesh: the identity modelview puts the eye on the tetrahedron's face z = 0
+    persp = Camera(np.eye(4), np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, -1, -0.2], [0, 0, -1, 0.0]]),
                    cam.viewport)
-    with pytest.raises(ValueError, match="orthographic"):
+    with pytest.raises(ValueError, match="behind the eye"):
         render_reference(mesh, persp, const_tf())
     with pytest.raises(ValueError, match="iso="):
         render_reference(mesh, cam, const_tf(), "mip", iso=0.3)

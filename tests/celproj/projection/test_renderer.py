@@ -485,7 +485,7 @@ def test_geforce3_stage_declares_the_colours_its_combiners_read(rc_name, want):
     assert shader.attributes_read == want
 
 
-@pytest.mark.parametrize("path", ["geforce3", "radeon8500", "float", "reference"])
+@pytest.mark.parametrize("path", ["geforce3", "radeon8500", "float"])
 def test_a_perspective_camera_is_refused_naming_the_ray_caster(tet, path):
     # The cell projection's vertex program takes one view direction (c[12]) for every ray,
     # so a perspective camera would render wrong without a word: it is refused instead.
