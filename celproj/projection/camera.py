@@ -590,6 +590,12 @@ class Camera:
     def mvp(self) -> np.ndarray:
         return self.projection @ self.modelview
 
+    def eye_point(self) -> np.ndarray:
+        """The eye in model coordinates: the modelview's inverse applied to the eye-space
+        origin (a perspective camera's centre of projection)."""
+        e = np.linalg.solve(np.asarray(self.modelview, np.float64), [0.0, 0.0, 0.0, 1.0])
+        return e[:3] / e[3]
+
     def towards_viewer(self) -> np.ndarray:
         """Unit vector towards the viewer in model coordinates (the program's c[12]):
         the eye-space +z axis taken back through the modelview's linear part."""

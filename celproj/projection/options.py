@@ -211,12 +211,13 @@ def _camera_option(mesh, camera, size, view, zoom, path):
         if not (np.isfinite(zoom) and zoom > 0):
             raise RenderError(f"zoom must be positive, got {zoom!r}")
         cam = Camera.orbit(mesh.bounds, w, h, az, el, zoom)
-    if cam.is_perspective and path != "reference":
-        what = ("the cell projection (its vertex program takes one view direction, c[12], "
-                "for every ray)")
-        raise RenderError(f"path {path!r}: {what} is orthographic only; the camera is "
-                          f"perspective: use path 'raycast' (--path raycast) or 'reference', "
-                          f"which render perspective cameras")
+    if cam.is_perspective and path not in ("reference", "float"):
+        what = ("the slides' cell projection (its vertex program takes one view direction, "
+                "c[12], for every ray)")
+        raise RenderError(f"path {path!r}: {what} is orthographic only on this path; the "
+                          f"camera is perspective: use path 'float' (the perspective program), "
+                          f"'raycast' (--path raycast) or 'reference', which render "
+                          f"perspective cameras")
     return cam, w, h
 
 

@@ -69,6 +69,31 @@ def _forced_lighting(text: str) -> str:
     return text[:i] + "\n".join(block) + "\n" + text[i:]
 
 
+#: The float path's vertex program for perspective cameras (docs/cell_projection.md,
+#: "Perspective").
+PERSPECTIVE_PROGRAM = "weiler2002/cellproj_perspective.vp"
+
+
+def _perspective_check(setup, opts) -> str | None:
+    """A perspective camera on the float path: the emulated programs it has are the default
+    emission-absorption ones (cellproj.vp's perspective variant); the edge fix (a rewrite of
+    cellproj.vp) is not made for it. Returns the note saying the default edge fix is off (None
+    when it was off), raises RenderError for what cannot render in perspective."""
+    if setup.vertex_program_text is not None or setup.shader is not None or \
+            setup.stage is not None or setup.vertex_program != "weiler2002/cellproj.vp":
+        raise RenderError(f"a perspective camera on the float path renders the models of "
+                          f"cellproj.vp (ea); model {setup.name!r} has programs of its own "
+                          f"that are orthographic only: use path 'reference' or 'raycast'")
+    if opts.edge_fix:
+        if opts.edge_fix_asked:
+            raise RenderError("--edge-fix on is a rewrite of the orthographic cellproj.vp; "
+                              "the perspective program renders without it (edge_fix='off')")
+        opts.edge_fix = False
+        return ("edge fix off: a perspective camera renders with "
+                f"{PERSPECTIVE_PROGRAM}, which the edge fix does not rewrite")
+    return None
+
+
 def _default_edge_fix_fails(setup, path: str) -> str | None:
     """Why the default edge fix cannot rewrite ``setup``'s vertex program, or None if it can.
 
@@ -279,7 +304,12 @@ class Renderer:
         try:
             setup = model_setup(opts.model, req)
             fix_note = None
-            if opts.edge_fix and not opts.edge_fix_asked and opts.path != "reference":
+            if opts.camera.is_perspective and opts.path == "float":
+                fix_note = _perspective_check(setup, opts)
+                if fix_note is not None:
+                    req.edge_fix = False
+                    setup = model_setup(opts.model, req)
+            elif opts.edge_fix and not opts.edge_fix_asked and opts.path != "reference":
                 fix_note = _default_edge_fix_fails(setup, opts.path)
                 if fix_note is not None:
                     # The fix was the default, not asked for: this model's program cannot take
@@ -339,7 +369,12 @@ class Renderer:
                       engine=opts.engine)
         for o in opts.draw_observers:
             ctx.add_draw_observer(o)
-        text, source = pth.vertex_program(setup)
+        perspective = cam.is_perspective
+        if perspective:
+            from gpuemu import programs
+            text, source = programs.read(PERSPECTIVE_PROGRAM), PERSPECTIVE_PROGRAM
+        else:
+            text, source = pth.vertex_program(setup)
         edge_params = {}
         if opts.edge_fix:
             from .edges import apply_edge_fix, edge_fix_parameters
@@ -378,6 +413,9 @@ class Renderer:
         # docs/cell_projection.md) keeps the relative width it has with the slides' value.
         invalid = 1000.0 * max(1.0, run.thickness)
         params = program_parameters(cam, run.thickness, invalid=invalid, origin=arrays.origin)
+        if perspective:
+            # c[12] = (E, 1): the eye in the arrays' coordinates (relative to their origin)
+            params[12] = np.append(cam.eye_point() - arrays.origin, 1.0).astype(np.float32)
         for i in (8, 11, 12, 18, 19, 20):
             ctx.ProgramParameter4fvNV(gl.VERTEX_PROGRAM_NV, i, params[i])
         for i, v in {**edge_params, **setup.parameters}.items():
@@ -389,8 +427,14 @@ class Renderer:
             ctx.VertexAttribPointerNV(attr, 4, gl.FLOAT, 0, arr)
             ctx.EnableClientState(gl.VERTEX_ATTRIB_ARRAY0_NV + attr)
         # the plugged stages' own (staged) kernels: Numba's behind the fused engine
-        path_info = pth.configure(ctx, setup, run.res,
-                                  engine="numba" if opts.engine == "fused" else opts.engine)
+        if perspective:
+            from .paths.float_ import PerspectiveFloatShader
+            shader = PerspectiveFloatShader(setup, run.res)
+            ctx.set_fragment_shader(shader)
+            path_info = dict(shader.info)
+        else:
+            path_info = pth.configure(ctx, setup, run.res,
+                                      engine="numba" if opts.engine == "fused" else opts.engine)
         ctx.Enable(gl.CULL_FACE)
         ctx.CullFace(gl.BACK)
         b = setup.blend
@@ -430,7 +474,12 @@ class Renderer:
         order_info = None
         if setup.sort or "sort" in run.forced:
             from .ordering import visibility_order
-            o = visibility_order(mesh, direction=-towards, method=opts.ordering)
+            if opts.camera.is_perspective:
+                # MPVO from the eye point: each interior face orders its two cells as seen
+                # from E (celproj.projection.ordering)
+                o = visibility_order(mesh, eye=opts.camera.eye_point(), method=opts.ordering)
+            else:
+                o = visibility_order(mesh, direction=-towards, method=opts.ordering)
             order = o.order
             order_info = {"method": o.method, "exact": bool(o.exact),
                           "cycles_broken": int(o.cycles_broken)}

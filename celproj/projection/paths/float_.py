@@ -21,7 +21,8 @@ from gpuemu import programs
 
 from . import TableResources
 
-__all__ = ["PATH", "FloatCellShader", "FloatModulatedShader", "exit_quantities"]
+__all__ = ["PATH", "FloatCellShader", "FloatModulatedShader", "PerspectiveFloatShader",
+           "exit_quantities", "perspective_exit_quantities"]
 
 
 @numba.njit(fastmath=False, nogil=True)
@@ -149,6 +150,53 @@ class FloatModulatedShader(FloatCellShader):
         if self.modulate:
             rgba[:, :3] *= frags.attrs["COL0"][:, :3].astype(np.float64)
         return rgba.astype(np.float32), np.ones(len(frags), bool)
+
+
+def perspective_exit_quantities(tex0, tex1, tex2, tex3):
+    """``(u, s_back, s_front, l)`` float32 (N,) of ``cellproj_perspective.vp``'s interpolated
+    coordinates: ``m = min(rho_0, rho_1, rho_2)`` clamped to [0, 1] (NaN: 1), the exit
+    parameter ``u = m / (1 - m)`` (0 where ``m`` reaches 1: no leaving face, a numerically flat
+    cell), ``s_back = s + u g.(x - E)``, ``l = u |x - E|``."""
+    f = np.float32
+    q = tex0[:, 3]
+    with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+        r = (tex0[:, 0] / q).astype(f)
+        s = (tex0[:, 1] / q).astype(f)
+        t = (tex0[:, 2] / q).astype(f)
+        m = np.minimum(np.minimum(r, s), t)
+        m = np.where(np.isnan(m), f(1), np.clip(m, f(0), f(1))).astype(f)
+        u = np.where(m < f(1), m / (f(1) - m), f(0)).astype(f)
+    d = tex3[:, :3].astype(f)
+    dist = np.sqrt((d[:, 0] * d[:, 0] + d[:, 1] * d[:, 1]) + d[:, 2] * d[:, 2]).astype(f)
+    sb = (tex1[:, 2] + u * tex1[:, 0]).astype(f)
+    sf = tex2[:, 2].astype(f)
+    return u, sb, sf, (u * dist).astype(f)
+
+
+class PerspectiveFloatShader:
+    """Fragment stage of the float path for a perspective camera, with
+    ``programs/weiler2002/cellproj_perspective.vp``: the exit point per fragment from the
+    interpolated ``rho`` (:func:`perspective_exit_quantities`), the segment integral of the
+    model in float64, as :class:`FloatCellShader` does for the orthographic program."""
+
+    texture_units = (0, 1, 2, 3)
+
+    def __init__(self, setup, res: TableResources):
+        self.setup = setup
+        self.res = res
+        self.segment = setup.segment_rgba
+        self.info = {"fragment": "perspective: exit point per fragment from the interpolated "
+                                 "rho = N/c (a division and a square root), segment integral "
+                                 "per fragment"}
+
+    def segment_values(self, frags) -> np.ndarray:
+        a = frags.attrs
+        u, sb, sf, l = perspective_exit_quantities(a["TEX0"], a["TEX1"], a["TEX2"], a["TEX3"])
+        return np.asarray(self.segment(self.res.to_tf_units(sf), self.res.to_tf_units(sb),
+                                       np.maximum(l.astype(np.float64), 0.0)), np.float64)
+
+    def shade(self, frags, bound):
+        return self.segment_values(frags).astype(np.float32), np.ones(len(frags), bool)
 
 
 class FloatPath:
