@@ -260,6 +260,9 @@ def pixel_ray_field(camera: Camera):
         ndc[..., 2] = z
         ndc[..., 3] = 1.0
         o = ndc @ inv.T
+        if not np.all(np.abs(o[..., 3]) > 0.0):
+            raise ValueError("the perspective projection's near and far planes must be at "
+                             "finite distances in front of the eye")
         ends.append(o[..., :3] / o[..., 3:4])
     d = ends[1] - ends[0]
     length = np.linalg.norm(d, axis=-1)

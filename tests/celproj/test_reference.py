@@ -679,10 +679,14 @@ def test_bad_input_gives_clear_errors():
         render_reference(mesh, cam, None, "ea")
     # perspective renders (tests/celproj/test_reference_perspective.py), but not with the eye
     # inside the mesh: the identity modelview puts the eye on the tetrahedron's face z = 0
-    persp = Camera(np.eye(4), np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, -1, -0.2], [0, 0, -1, 0.0]]),
-                   cam.viewport)
+    from celproj.projection.camera import frustum
+    persp = Camera(np.eye(4), frustum(-1, 1, -1, 1, 0.1, 10.0), cam.viewport)
     with pytest.raises(ValueError, match="behind the eye"):
         render_reference(mesh, persp, const_tf())
+    infinite = Camera(np.eye(4), np.array([[1, 0, 0, 0], [0, 1, 0, 0], [0, 0, -1, -0.2], [0, 0, -1, 0.0]]),
+                      cam.viewport)        # far plane at infinity
+    with pytest.raises(ValueError, match="finite distances"):
+        render_reference(mesh, infinite, const_tf())
     with pytest.raises(ValueError, match="iso="):
         render_reference(mesh, cam, const_tf(), "mip", iso=0.3)
     with pytest.raises(ValueError, match="lights"):
