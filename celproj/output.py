@@ -22,6 +22,7 @@ replaces the destination (an existing file is replaced only by a complete image)
 """
 from __future__ import annotations
 
+import functools
 import os
 import re
 import tempfile
@@ -46,6 +47,7 @@ def _oiio():
     return oiio
 
 
+@functools.lru_cache(maxsize=1)
 def output_formats() -> dict:
     """Extension (with the dot) -> OpenImageIO format name, for every format it can write."""
     oiio = _oiio()
@@ -62,12 +64,18 @@ def output_formats() -> dict:
         o = oiio.ImageOutput.create("x" + ext)
         if o is not None:
             writable[ext] = fmt
+        else:
+            oiio.geterror()          # a reader-only format: clear OpenImageIO's message
     return writable
 
 
 def _supports_alpha(ext: str) -> bool:
-    o = _oiio().ImageOutput.create("x" + ext)
-    return bool(o is not None and o.supports("alpha"))
+    oiio = _oiio()
+    o = oiio.ImageOutput.create("x" + ext)
+    if o is None:
+        oiio.geterror()
+        return False
+    return bool(o.supports("alpha"))
 
 
 def check_output(path, transparent: bool = False) -> str:

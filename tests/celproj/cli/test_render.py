@@ -469,13 +469,14 @@ def test_a_perspective_camera_file_is_refused_naming_the_ray_caster(mesh_file, t
     assert code == 0, err
     cam = tmp_path / "persp.json"
     cam.write_text(out)
-    for path in ("geforce3", "float"):
+    for path in ("geforce3", "radeon8500"):
         code, _, err = run(["render", mesh_file, "-o", tmp_path / "q.png", "--camera", cam,
                             "--path", path], capsys)
         assert code == 2 and "orthographic only" in err and "--path raycast" in err, err
-    code, _, err = run(["render", mesh_file, "-o", tmp_path / "q.png", "--camera", cam,
-                        "--path", "reference"], capsys)     # the reference renders perspective
-    assert code == 0, err
+    for path in ("float", "reference"):       # these render perspective cameras now
+        code, _, err = run(["render", mesh_file, "-o", tmp_path / "q.png", "--camera", cam,
+                            "--path", path], capsys)
+        assert code == 0, err
     code, _, err = run(["render", mesh_file, "-o", tmp_path / "q.png", "--camera", cam,
                         "--path", "raycast"], capsys)
     assert code == 0, err
