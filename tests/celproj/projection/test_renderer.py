@@ -485,10 +485,11 @@ def test_geforce3_stage_declares_the_colours_its_combiners_read(rc_name, want):
     assert shader.attributes_read == want
 
 
-@pytest.mark.parametrize("path", ["geforce3", "radeon8500", "float"])
+@pytest.mark.parametrize("path", ["geforce3", "radeon8500"])
 def test_a_perspective_camera_is_refused_naming_the_ray_caster(tet, path):
-    # The cell projection's vertex program takes one view direction (c[12]) for every ray,
-    # so a perspective camera would render wrong without a word: it is refused instead.
+    # The slides' vertex program takes one view direction (c[12]) for every ray, so a
+    # perspective camera would render wrong without a word: the hardware paths refuse it
+    # (the float path renders it with cellproj_perspective.vp: test_perspective.py).
     from celproj.raycast.caster import perspective_camera
     cam = perspective_camera(tet.bounds, 8, 8, 30.0, 20.0, fov_y=40.0)
     with pytest.raises(RenderError, match=r"orthographic only.*--path raycast"):
