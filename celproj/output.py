@@ -32,7 +32,7 @@ import numpy as np
 from .errors import RenderError
 
 __all__ = ["output_formats", "check_output", "composite", "write_result",
-           "parse_colour", "ALPHA_MODELS"]
+           "parse_colour", "write_legend", "ALPHA_MODELS"]
 
 #: Models whose alpha is the coverage of what was drawn (over-compositing is meaningful).
 ALPHA_MODELS = ("ea", "emission_absorption", "iso", "isosurface")
@@ -188,6 +188,45 @@ def write_result(result, path, attributes: dict | None = None, *, background=Non
             os.umask(umask)
             mode = 0o666 & ~umask
         os.chmod(tmp, mode)
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def write_legend(tf, path, *, label: str = "scalar", unit_distance: float | None = None,
+                 height_px: int = 400) -> None:
+    """A colour legend of ``tf`` as its own image (matplotlib: PNG, PDF, SVG, ... by the
+    extension): the colour bar over the transfer function's scalar range, labelled, and beside
+    it the opacity that one ``unit_distance`` of each scalar has, ``1 - exp(-tau u)`` (default
+    u: one mesh unit), which is what VTK's opacity function shows for its unit distance."""
+    from matplotlib.figure import Figure        # no pyplot: no backend is switched
+
+    lo, hi = tf.domain
+    if not hi > lo:
+        lo, hi = lo - 0.5, hi + 0.5
+    u = 1.0 if unit_distance is None else float(unit_distance)
+    s = np.linspace(lo, hi, 256)
+    dpi = 100
+    fig = Figure(figsize=(2.6, height_px / dpi), dpi=dpi)
+    ax = fig.add_axes((0.12, 0.05, 0.18, 0.9))
+    ax.imshow(tf.color(s)[::-1, None, :].repeat(8, axis=1), aspect="auto",
+              extent=(0, 1, lo, hi), interpolation="nearest")
+    ax.set_xticks([])
+    ax.set_ylabel(label)
+    ax2 = fig.add_axes((0.55, 0.05, 0.4, 0.9), sharey=ax)
+    ax2.plot(-np.expm1(-tf.extinction(s) * u), s, color="k")
+    ax2.set_xlim(0, 1)
+    ax2.set_xlabel(f"opacity per {u:g}")
+    ax2.tick_params(labelleft=False)
+    ext = os.path.splitext(os.fspath(path))[1].lower()
+    folder = os.path.dirname(os.path.abspath(os.fspath(path)))
+    fd, tmp = tempfile.mkstemp(prefix="." + os.path.basename(os.fspath(path)) + ".",
+                               suffix=ext, dir=folder)
+    os.close(fd)
+    try:
+        fig.savefig(tmp, format=ext.lstrip(".") or "png")
         os.replace(tmp, path)
     except BaseException:
         if os.path.exists(tmp):

@@ -97,6 +97,10 @@ def _add_render_arguments(r: argparse.ArgumentParser) -> None:
     r.add_argument("--background", default=None, metavar="COLOUR",
                    help="background colour: R,G,B in [0, 1], #rrggbb or a colour name "
                         "(default black; white for --model absorption)")
+    r.add_argument("--legend", default=None, metavar="FILE",
+                   help="also write a colour legend of the transfer function (its colour bar "
+                        "over the scalar range and the opacity per unit distance) to FILE "
+                        "(.png, .pdf, .svg)")
     r.add_argument("--transparent", action="store_true",
                    help="RGBA with the coverage as alpha (PNG, TIFF, EXR, ...; models ea "
                         "and iso)")
@@ -367,6 +371,8 @@ def _render_and_save(args, warn):
     if args.transparent:
         res.stats["settings"]["transparent"] = True
     res.save(args.output, background=background, transparent=args.transparent)
+    if args.legend:
+        _legend(args, r, res)
     return res
 
 
@@ -414,6 +420,24 @@ def _vtk_camera(args, camera, mesh):
     except ValueError as exc:
         raise RenderError(f"camera: {exc}") from None
     return view.to_camera(w, h)
+
+
+def _legend(args, renderer, res) -> None:
+    """``--legend FILE``: the transfer function the render used, as a colour legend."""
+    from ..optics.transfer import default_tf, load_tf
+    from ..output import write_legend
+
+    tf = load_tf(args.tf, renderer.mesh,
+                 scalar_range=_floats(args.range, "--range", 2) if args.range else None,
+                 unit_distance=args.unit_distance)
+    if tf is None:
+        tf = default_tf(renderer.mesh)
+    try:
+        write_legend(tf, args.legend, label=renderer.mesh.scalar_name,
+                     unit_distance=args.unit_distance)
+    except (ValueError, OSError) as exc:
+        raise _ArgError(f"--legend {args.legend}: {_one_line(exc)}") from None
+    res.stats["settings"]["legend"] = args.legend
 
 
 def _summary(output: str, stats: dict) -> str:

@@ -159,3 +159,21 @@ def test_every_openimageio_format_by_extension_background_and_transparent(mesh_f
     code, out, err = run(["render", mesh_file, "-o", tmp_path / "t.png", "--background", "2,0,0"],
                          capsys)
     assert code == 2 and "[0, 1]" in err
+
+
+def test_legend_shows_the_transfer_functions_colours(mesh_file, tmp_path, capsys):
+    from celproj.mesh.readers import read_off
+    from celproj.optics.transfer import load_tf
+    leg = tmp_path / "legend.png"
+    code, out, err = run(["render", mesh_file, "-o", tmp_path / "i.png", "--size", "8x8",
+                          "--path", "float", "--tf", "plasma", "--legend", leg], capsys)
+    assert code == 0, err
+    img, _ = read_image(leg)
+    assert img.shape[0] == 400
+    tf = load_tf("plasma", read_off(mesh_file))
+    lo, hi = tf.domain
+    # the bar's column holds the map's colours: its top is the top of the range
+    cols = img[..., :3].reshape(-1, 3).astype(float) / 255
+    for s in (lo, hi, 0.5 * (lo + hi)):
+        want = tf.color(s)
+        assert np.abs(cols - want).max(axis=1).min() < 3 / 255, s
