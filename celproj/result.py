@@ -11,7 +11,6 @@ from pathlib import Path
 
 import numpy as np
 
-from .errors import RenderError
 from .projection.camera import Camera
 
 __all__ = ["RenderResult"]

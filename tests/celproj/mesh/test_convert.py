@@ -1,5 +1,4 @@
 """celproj.mesh.convert: meshio / VTK meshes, conforming splits, cell data to point data."""
-import itertools
 
 import meshio
 import numpy as np
