@@ -86,6 +86,7 @@ def vertex_demo(out=None, azimuth: float = 30.0, elevation: float = 20.0) -> int
 def _add_render_arguments(r: argparse.ArgumentParser) -> None:
     from ..raycast.options import add_arguments as add_raycast_arguments
     from ..projection.options import ALL_PATHS, EXTRA_PATHS
+    from ..projection.paths import PERSPECTIVE_PATHS
 
     r.add_argument("mesh", nargs="?", metavar="MESH",
                    help="mesh file (.off, PLOT3D .xyz with its q file, meshio formats); "
@@ -105,10 +106,13 @@ def _add_render_arguments(r: argparse.ArgumentParser) -> None:
                    help="RGBA with the coverage as alpha (PNG, TIFF, EXR, ...; models ea "
                         "and iso)")
     r.add_argument("--size", default=None, metavar="WxH", help="image size (default 256x256)")
-    r.add_argument("--path", default="geforce3", choices=ALL_PATHS + EXTRA_PATHS,
+    r.add_argument("--path", default="geforce3",
+                   choices=ALL_PATHS + PERSPECTIVE_PATHS + EXTRA_PATHS,
                    help="fragment stage: the GeForce3/4 or Radeon 8500 programs, exact float "
-                        "arithmetic, the float64 reference ray caster, or the multi-pass "
-                        "ARB_fragment_program ray caster (raycast)")
+                        "arithmetic, the float64 reference ray caster, the perspective "
+                        "program on ARB_fragment_program hardware (radeon9700, perspective "
+                        "cameras only), or the multi-pass ARB_fragment_program ray caster "
+                        "(raycast)")
     from ..projection.models import model_names
     r.add_argument("--model", default="ea",
                    help=f"optical model: {', '.join(model_names())} (default ea)")

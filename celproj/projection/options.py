@@ -16,7 +16,7 @@ from ..errors import RenderError
 from ..optics.transfer import load_tf
 from .attributes import recentre_mode, recentre_origin
 from .camera import Camera, ViewCamera, load_camera, parse_size
-from .paths import PATHS
+from .paths import PATHS, PERSPECTIVE_PATHS
 
 __all__ = ["RenderOptions", "validate_options", "resolve_camera", "validate_force", "left_out_part", "FORCEABLE",
            "ALL_PATHS", "EXTRA_PATHS", "DEFAULT_SIZE", "DEFAULT_VIEW", "DEFAULT_TABLE_SIZE",
@@ -211,13 +211,16 @@ def _camera_option(mesh, camera, size, view, zoom, path):
         if not (np.isfinite(zoom) and zoom > 0):
             raise RenderError(f"zoom must be positive, got {zoom!r}")
         cam = Camera.orbit(mesh.bounds, w, h, az, el, zoom)
-    if cam.is_perspective and path not in ("reference", "float"):
+    if path in PERSPECTIVE_PATHS and not cam.is_perspective:
+        raise RenderError(f"path {path!r} renders perspective cameras (the perspective "
+                          f"program); for a parallel view use geforce3, radeon8500 or float")
+    if cam.is_perspective and path not in ("reference", "float") + PERSPECTIVE_PATHS:
         what = ("the slides' cell projection (its vertex program takes one view direction, "
                 "c[12], for every ray)")
         raise RenderError(f"path {path!r}: {what} is orthographic only on this path; the "
-                          f"camera is perspective: use path 'float' (the perspective program), "
-                          f"'raycast' (--path raycast) or 'reference', which render "
-                          f"perspective cameras")
+                          f"camera is perspective: use path 'float' or 'radeon9700' (the "
+                          f"perspective program), 'raycast' (--path raycast) or 'reference', "
+                          f"which render perspective cameras")
     return cam, w, h
 
 
@@ -234,8 +237,9 @@ def validate_options(mesh, *, size=None, path: str = "geforce3", model: str = "e
 
     ``force`` must already have passed :func:`validate_force`.
     """
-    if path not in ALL_PATHS:
-        raise RenderError(f"unknown path {path!r}; paths: {', '.join(ALL_PATHS)}")
+    if path not in ALL_PATHS + PERSPECTIVE_PATHS:
+        raise RenderError(f"unknown path {path!r}; paths: "
+                          f"{', '.join(ALL_PATHS + PERSPECTIVE_PATHS)}")
     edge_fix, edge_fix_asked = _edge_fix_option(edge_fix)
     cam, w, h = _camera_option(mesh, camera, size, view, zoom, path)
     _pow2("table size", table_size)

@@ -84,6 +84,9 @@ def _perspective_check(setup, opts) -> str | None:
         raise RenderError(f"a perspective camera on the float path renders the models of "
                           f"cellproj.vp (ea); model {setup.name!r} has programs of its own "
                           f"that are orthographic only: use path 'reference' or 'raycast'")
+    if opts.path == "radeon9700" and setup.table != "3d":
+        raise RenderError(f"the radeon9700 path renders the models with the 3D table (ea, "
+                          f"absorption), not {setup.name!r}: use path 'float' or 'reference'")
     if opts.edge_fix:
         if opts.edge_fix_asked:
             raise RenderError("--edge-fix on is a rewrite of the orthographic cellproj.vp; "
@@ -304,7 +307,7 @@ class Renderer:
         try:
             setup = model_setup(opts.model, req)
             fix_note = None
-            if opts.camera.is_perspective and opts.path == "float":
+            if opts.camera.is_perspective and opts.path in ("float", "radeon9700"):
                 fix_note = _perspective_check(setup, opts)
                 if fix_note is not None:
                     req.edge_fix = False
@@ -427,11 +430,13 @@ class Renderer:
             ctx.VertexAttribPointerNV(attr, 4, gl.FLOAT, 0, arr)
             ctx.EnableClientState(gl.VERTEX_ATTRIB_ARRAY0_NV + attr)
         # the plugged stages' own (staged) kernels: Numba's behind the fused engine
-        if perspective:
+        if perspective and opts.path == "float":
             from .paths.float_ import PerspectiveFloatShader
             shader = PerspectiveFloatShader(setup, run.res)
             ctx.set_fragment_shader(shader)
             path_info = dict(shader.info)
+        elif perspective and opts.path != "radeon9700":
+            raise RenderError(f"path {opts.path!r} has no perspective fragment stage")
         else:
             path_info = pth.configure(ctx, setup, run.res,
                                       engine="numba" if opts.engine == "fused" else opts.engine)

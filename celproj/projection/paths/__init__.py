@@ -12,6 +12,9 @@ path              fragment stage                              table             
 ``float``         the same quantities in exact float32 (no    none: the segment  float32
                   min texture, no 8/9-bit steps), the          integral per
                   segment integral evaluated per fragment      fragment
+``radeon9700``    perspective only: ARB_fragment_program       RGBA8 3D texture   RGBA8
+                  (``cellproj_perspective_r300.fp``: MIN,
+                  RCP, RSQ, the 3D fetch)
 ================  ==========================================  =================  ===========
 
 A path is an object with ``name``, ``color_format``, ``vertex_program(setup)`` (the text the
@@ -24,10 +27,13 @@ import importlib
 
 import numpy as np
 
-__all__ = ["get_path", "PATHS", "TableResources", "table_texels", "forced_3d",
+__all__ = ["get_path", "PATHS", "PERSPECTIVE_PATHS", "TableResources", "table_texels", "forced_3d",
            "clear_table_cache"]
 
 PATHS = ("geforce3", "radeon8500", "float")
+#: Paths for perspective cameras only (not in PATHS: every model renders on those):
+#: ``radeon9700``, the perspective program on ARB_fragment_program hardware.
+PERSPECTIVE_PATHS = ("radeon9700",)
 
 _TABLE_CACHE: dict = {}
 _TABLE_CACHE_MAX = 8
@@ -140,7 +146,7 @@ def forced_3d(texels_fn, setup, res) -> np.ndarray:
 
 def get_path(name: str):
     """The path object called ``name`` (one of :data:`PATHS`)."""
-    if name not in PATHS:
-        raise ValueError(f"unknown path {name!r}; paths: {', '.join(PATHS)}")
+    if name not in PATHS + PERSPECTIVE_PATHS:
+        raise ValueError(f"unknown path {name!r}; paths: {', '.join(PATHS + PERSPECTIVE_PATHS)}")
     mod = importlib.import_module(f"{__name__}.{'float_' if name == 'float' else name}")
     return mod.PATH

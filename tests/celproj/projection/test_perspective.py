@@ -60,3 +60,47 @@ def test_what_cannot_render_in_perspective_says_so():
                progress=False)
     with pytest.raises(RenderError, match="path 'float'"):
         render(mesh, size=(8, 8), path="geforce3", camera=cam, progress=False)
+
+
+# -- the radeon9700 path: cellproj_perspective.vp + cellproj_perspective_r300.fp ---------------
+#: The hardware paths' bound (tests/celproj/projection/test_renderer.py): RGBA8 table texels,
+#: the RGBA8 framebuffer's rounding after every blend, the table's resolution.
+HW_TOL = 4.0 / 255.0
+
+
+def test_radeon9700_single_tetrahedron_constant_tf():
+    mesh = single_tetrahedron()
+    tf = TransferFunction([0, 1], [[0.9, 0.6, 0.3]] * 2, [2.0, 2.0])
+    res = render(mesh, size=(32, 32), path="radeon9700", tf=tf,
+                 camera=_cam(mesh, (1.6, -1.9, 1.2), 40), progress=False)
+    want = integrate(mesh, res.camera, tf)
+    away = edge_distance_px(mesh, res.camera) > 1.0
+    assert (want[..., 3] > 0.2).sum() > 50
+    err = np.abs(res.pixels.astype(np.float64) - want)[away]
+    assert err.max() < HW_TOL, err.max()
+    setup = res.stats["settings"]["path_setup"]
+    assert setup["fragment_program"].endswith("cellproj_perspective_r300.fp")
+
+
+@pytest.mark.parametrize("position", [(2.2, -2.5, 1.9), (-1.4, 0.3, 2.4)])
+def test_radeon9700_box_against_the_reference(position):
+    mesh = box(3, field="linear")
+    cam = _cam(mesh, position)
+    hw = render(mesh, size=(32, 32), path="radeon9700", tf=TF, camera=cam, progress=False)
+    ref = render(mesh, size=(32, 32), path="reference", tf=TF, camera=cam, progress=False)
+    inside = ref.pixels[..., 3] > 0.05
+    assert inside.sum() > 150
+    err = np.abs(hw.pixels.astype(np.float64) - ref.pixels)[inside]
+    # every pixel of this box is within a pixel of a projected edge: the bound of the
+    # orthographic hardware paths over all of them (the GeForce3 path, parallel, measures
+    # 0.012 max and 0.0021 mean on this box)
+    assert err.max() < HW_TOL and err.mean() < 3e-3, (err.max(), err.mean())
+
+
+def test_radeon9700_is_for_perspective_cameras_and_3d_table_models():
+    mesh = box(2, field="linear")
+    with pytest.raises(RenderError, match="renders perspective cameras"):
+        render(mesh, size=(8, 8), path="radeon9700", progress=False)
+    with pytest.raises(RenderError, match="3D table"):
+        render(mesh, size=(8, 8), path="radeon9700", model="mip",
+               camera=_cam(mesh, (2.2, -2.5, 1.9)), progress=False)
