@@ -33,7 +33,7 @@ HOOK_MODULES: tuple = ()
 def _load_hooks() -> None:
     import importlib
 
-    from . import debug_pixel, report  # noqa: F401  (importing them registers their commands)
+    from . import debug_pixel, info, report  # noqa: F401  (importing them registers their commands)
 
     for mod in HOOK_MODULES:
         try:
@@ -86,17 +86,33 @@ def vertex_demo(out=None, azimuth: float = 30.0, elevation: float = 20.0) -> int
 def _add_render_arguments(r: argparse.ArgumentParser) -> None:
     from ..raycast.options import add_arguments as add_raycast_arguments
     from ..projection.options import ALL_PATHS, EXTRA_PATHS
+    from ..projection.paths import PERSPECTIVE_PATHS
 
     r.add_argument("mesh", nargs="?", metavar="MESH",
                    help="mesh file (.off, PLOT3D .xyz with its q file, meshio formats); "
                         "default: the embedded combustion chamber")
     r.add_argument("-o", "--output", default="celproj.png", metavar="OUT",
-                   help="image file, .png (8-bit) or .exr (float); default celproj.png")
+                   help="image file in any format OpenImageIO writes, by its extension: .png "
+                        "(8-bit), .exr (float RGBA), .tif, .jpg, .bmp, .tga, .webp, .hdr, ...; "
+                        "default celproj.png")
+    r.add_argument("--background", default=None, metavar="COLOUR",
+                   help="background colour: R,G,B in [0, 1], #rrggbb or a colour name "
+                        "(default black; white for --model absorption)")
+    r.add_argument("--legend", default=None, metavar="FILE",
+                   help="also write a colour legend of the transfer function (its colour bar "
+                        "over the scalar range and the opacity per unit distance) to FILE "
+                        "(.png, .pdf, .svg)")
+    r.add_argument("--transparent", action="store_true",
+                   help="RGBA with the coverage as alpha (PNG, TIFF, EXR, ...; models ea "
+                        "and iso)")
     r.add_argument("--size", default=None, metavar="WxH", help="image size (default 256x256)")
-    r.add_argument("--path", default="geforce3", choices=ALL_PATHS + EXTRA_PATHS,
+    r.add_argument("--path", default="geforce3",
+                   choices=ALL_PATHS + PERSPECTIVE_PATHS + EXTRA_PATHS,
                    help="fragment stage: the GeForce3/4 or Radeon 8500 programs, exact float "
-                        "arithmetic, the float64 reference ray caster, or the multi-pass "
-                        "ARB_fragment_program ray caster (raycast)")
+                        "arithmetic, the float64 reference ray caster, the perspective "
+                        "program on ARB_fragment_program hardware (radeon9700, perspective "
+                        "cameras only), or the multi-pass ARB_fragment_program ray caster "
+                        "(raycast)")
     from ..projection.models import model_names
     r.add_argument("--model", default="ea",
                    help=f"optical model: {', '.join(model_names())} (default ea)")
@@ -105,15 +121,66 @@ def _add_render_arguments(r: argparse.ArgumentParser) -> None:
     r.add_argument("--light", action="append", default=None, metavar="X,Y,Z[,R,G,B]",
                    help="directional light (model coordinates, towards the light) and its "
                         "colour (default 1,1,1) for lit isosurfaces; repeat for more lights")
+    from ..optics.transfer import PRESETS, matplotlib_names
+    mpl = [n for n in matplotlib_names() if not n.endswith("_r")]
     r.add_argument("--tf", default=None, metavar="PRESET_OR_JSON",
-                   help="transfer function: a preset name or a ParaView JSON colour map")
+                   help="transfer function: a ParaView JSON colour map (its opacity "
+                        "'Points' with VTK's meaning, see --unit-distance; colour spaces RGB, "
+                        "HSV, Lab, Diverging, Step) or a name: celproj's "
+                        f"{', '.join(repr(n) for n in PRESETS)} or a matplotlib colormap "
+                        f"({', '.join(mpl)}; NAME_r reversed); rescaled to the data range "
+                        "or --range")
+    r.add_argument("--range", default=None, metavar="MIN,MAX",
+                   help="scalar range the transfer function spans (default: the data range)")
+    r.add_argument("--unit-distance", default=None, type=float, metavar="U",
+                   help="VTK's ScalarOpacityUnitDistance in mesh units: extinction = opacity "
+                        "/ U (default for a JSON map: ParaView's, the bounds' diagonal over "
+                        "the cube root of the cell count; a named map then has an opacity "
+                        "ramp 0..1)")
     r.add_argument("--scalar", default=None, metavar="NAME", help="point field to render")
     r.add_argument("--q", default=None, metavar="QFILE", help="PLOT3D solution file")
-    r.add_argument("--view", default="30,20", metavar="AZIMUTH,ELEVATION",
-                   help="view direction in degrees (default 30,20)")
-    r.add_argument("--zoom", default=1.0, type=float, metavar="F", help="zoom factor")
+    r.add_argument("--view", default=None, metavar="AZIMUTH,ELEVATION",
+                   help="view direction in degrees (default 30,20): in VTK's terms a parallel "
+                        "camera on the -y side of the data's centre with view-up +z, "
+                        "ResetCamera, then Azimuth(AZIMUTH), Elevation(ELEVATION), Zoom(--zoom)")
+    r.add_argument("--zoom", default=1.0, type=float, metavar="F",
+                   help="zoom factor (vtkCamera::Zoom: the parallel scale, or the view angle in "
+                        "perspective, divided by F)")
     r.add_argument("--camera", default=None, metavar="FILE.json",
-                   help="camera (modelview, projection, viewport) from a --json output")
+                   help="camera from a --json output or a camera file: matrices (modelview, "
+                        "projection, viewport) or VTK's parameters (position, focal_point, "
+                        "view_up, view_angle, parallel_scale, parallel_projection, or "
+                        "ParaView's CameraPosition, ...)")
+    g = r.add_argument_group(
+        "camera as VTK has it",
+        "vtkCamera's parameters and operations (instead of --view). Without --position the "
+        "camera is reset to the data's bounds (vtkRenderer::ResetCamera) looking along its "
+        "view direction (default -z, view-up +y as in VTK); then Azimuth, Elevation, Roll, "
+        "Dolly and Zoom are applied in that order and the clipping range fitted to the "
+        "bounds. With --camera FILE they change that file's camera.")
+    g.add_argument("--position", default=None, metavar="X,Y,Z", help="camera position")
+    g.add_argument("--focal-point", default=None, metavar="X,Y,Z",
+                   help="focal point (default: the centre of the bounds)")
+    g.add_argument("--view-up", default=None, metavar="X,Y,Z", help="view-up (default 0,1,0)")
+    g.add_argument("--view-angle", default=None, type=float, metavar="DEG",
+                   help="vertical view angle, degrees (default 30; perspective projection, "
+                        "and what ResetCamera uses to place the camera)")
+    g.add_argument("--parallel-scale", default=None, type=float, metavar="S",
+                   help="half the image height in data units (parallel projection; default "
+                        "ResetCamera's: the radius of the bounds' sphere)")
+    g.add_argument("--projection", default=None, choices=("parallel", "perspective"),
+                   help="parallel (default; the cell-projection paths are parallel only) or "
+                        "perspective (VTK's own default; --path raycast)")
+    g.add_argument("--azimuth", default=0.0, type=float, metavar="DEG",
+                   help="vtkCamera::Azimuth: rotate the position about the view-up through "
+                        "the focal point")
+    g.add_argument("--elevation", default=0.0, type=float, metavar="DEG",
+                   help="vtkCamera::Elevation: rotate the position about the camera's right "
+                        "axis (negated) through the focal point")
+    g.add_argument("--roll", default=0.0, type=float, metavar="DEG",
+                   help="vtkCamera::Roll: rotate the view-up about the view direction")
+    g.add_argument("--dolly", default=1.0, type=float, metavar="F",
+                   help="vtkCamera::Dolly: divide the distance to the focal point by F")
     r.add_argument("--table-size", default=64, type=int, metavar="N",
                    help="pre-integration table texels per axis (power of two, default 64)")
     r.add_argument("--edge-fix", default=None, choices=("off", "on"),
@@ -246,10 +313,11 @@ def _render_and_save(args, warn):
     """Check the arguments and the output file, load the mesh, render, write the image."""
     from gpuemu.imageio import check_writable
 
-    from ..projection.camera import Camera
+    from ..errors import RenderError
+    from ..projection.camera import ViewCamera, load_camera
     from ..projection.renderer import Renderer
 
-    view = _floats(args.view, "--view", 2)
+    view = _floats(args.view if args.view is not None else "30,20", "--view", 2)
     iso = _floats(args.iso, "--iso") if args.iso else None
     lights = []
     for text in args.light or []:
@@ -258,9 +326,14 @@ def _render_and_save(args, warn):
             raise _ArgError(f"--light wants X,Y,Z (non-zero) or X,Y,Z,R,G,B, got {text!r}")
         d = np.asarray(v[:3], np.float64)
         lights.append((d / np.linalg.norm(d), np.asarray(v[3:] or (1.0, 1.0, 1.0))))
-    ext = args.output.lower().rsplit(".", 1)[-1] if "." in args.output else ""
-    if ext not in ("png", "exr"):
-        raise _ArgError(f"-o wants a .png or .exr file, got {args.output!r}")
+    from ..output import check_output, parse_colour
+    try:
+        check_output(args.output, args.transparent)
+    except RenderError as exc:
+        raise _ArgError(f"-o: {exc}") from None
+    background = parse_colour(args.background) if args.background is not None else None
+    if background is not None and args.transparent:
+        raise _ArgError("--background and --transparent exclude each other")
     # Before the render, not after it: a missing, non-folder or unwritable destination.
     try:
         check_writable(args.output)
@@ -269,11 +342,18 @@ def _render_and_save(args, warn):
     camera = None
     if args.camera:
         try:
-            camera = Camera.load(args.camera)
+            camera = load_camera(args.camera)
         except (OSError, ValueError) as exc:
             raise _ArgError(f"--camera {args.camera}: {_one_line(exc)}") from None
+    vtk_given = _vtk_camera_options(args)
+    if vtk_given and args.view is not None:
+        raise _ArgError(f"--view is celproj's orbit camera; it does not combine with "
+                        f"{', '.join(vtk_given)} (VTK's camera): use --azimuth and "
+                        f"--elevation instead")
     options = _render_options(args)
     r = Renderer(args.mesh, args.scalar, args.q)
+    if vtk_given or isinstance(camera, ViewCamera):
+        camera = _vtk_camera(args, camera, r.mesh)
     if iso:
         lo, hi = r.mesh.scalar_range
         outside = [v for v in iso if not lo <= v <= hi]
@@ -286,10 +366,82 @@ def _render_and_save(args, warn):
                    table_size=args.table_size,
                    progress=False if args.no_progress else None,
                    edge_fix=args.edge_fix, force=tuple(args.force or ()),
-                   recentre=args.recentre, model_options=options, engine=args.engine)
+                   recentre=args.recentre, model_options=options, engine=args.engine,
+                   scalar_range=_floats(args.range, "--range", 2) if args.range else None,
+                   unit_distance=args.unit_distance)
     res.stats["settings"]["output"] = args.output
-    res.save(args.output)
+    if background is not None:
+        res.stats["settings"]["background"] = list(background)
+    if args.transparent:
+        res.stats["settings"]["transparent"] = True
+    res.save(args.output, background=background, transparent=args.transparent)
+    if args.legend:
+        _legend(args, r, res)
     return res
+
+
+#: The VTK camera options and their defaults (given = not the default).
+_VTK_OPTIONS = {"position": None, "focal_point": None, "view_up": None, "view_angle": None,
+                "parallel_scale": None, "projection": None, "azimuth": 0.0, "elevation": 0.0,
+                "roll": 0.0, "dolly": 1.0}
+
+
+def _vtk_camera_options(args) -> list:
+    """The ``--position``-style options given on the command line, as option names."""
+    return ["--" + k.replace("_", "-") for k, d in _VTK_OPTIONS.items()
+            if getattr(args, k, d) != d]
+
+
+def _vtk_camera(args, camera, mesh):
+    """The Camera of the VTK options (:meth:`ViewCamera.build`) on ``mesh``, starting from a
+    camera file's VTK parameters if one was given."""
+    from ..projection.camera import Camera, ViewCamera, parse_size
+    from ..errors import RenderError
+
+    base = None
+    if isinstance(camera, ViewCamera):
+        base = camera
+    elif isinstance(camera, Camera):
+        if camera.view is None:
+            raise _ArgError(f"--camera {args.camera} gives matrices only; "
+                            f"{', '.join(_vtk_camera_options(args))} need VTK's parameters "
+                            f"(a camera with 'view', or position, focal_point, ...)")
+        base = camera.view
+    if args.size:
+        w, h = parse_size(args.size)
+    elif isinstance(camera, Camera):
+        w, h = camera.viewport[2], camera.viewport[3]
+    else:
+        w, h = 256, 256
+    vec = {k: _floats(getattr(args, k), "--" + k.replace("_", "-"), 3)
+           for k in ("position", "focal_point", "view_up") if getattr(args, k) is not None}
+    try:
+        view = ViewCamera.build(
+            mesh.bounds, w / float(h), base=base, **vec, view_angle=args.view_angle,
+            parallel_scale=args.parallel_scale, projection=args.projection,
+            azimuth=args.azimuth, elevation=args.elevation, roll=args.roll,
+            dolly=args.dolly, zoom=args.zoom)
+    except ValueError as exc:
+        raise RenderError(f"camera: {exc}") from None
+    return view.to_camera(w, h)
+
+
+def _legend(args, renderer, res) -> None:
+    """``--legend FILE``: the transfer function the render used, as a colour legend."""
+    from ..optics.transfer import default_tf, load_tf
+    from ..output import write_legend
+
+    tf = load_tf(args.tf, renderer.mesh,
+                 scalar_range=_floats(args.range, "--range", 2) if args.range else None,
+                 unit_distance=args.unit_distance)
+    if tf is None:
+        tf = default_tf(renderer.mesh)
+    try:
+        write_legend(tf, args.legend, label=renderer.mesh.scalar_name,
+                     unit_distance=args.unit_distance)
+    except (ValueError, OSError) as exc:
+        raise _ArgError(f"--legend {args.legend}: {_one_line(exc)}") from None
+    res.stats["settings"]["legend"] = args.legend
 
 
 def _summary(output: str, stats: dict) -> str:
@@ -311,11 +463,19 @@ def _jsonable(o):
     return str(o)
 
 
+def _gpuemu_version() -> str:
+    import gpuemu
+    return gpuemu.__version__
+
+
 def build_parser() -> argparse.ArgumentParser:
     _load_hooks()
     p = argparse.ArgumentParser(prog="celproj", description="View-independent cell projection "
                                 "of tetrahedral meshes on the emulated 2002 pipeline. "
                                 "Without a command: render the default scene.")
+    from .. import __version__
+    p.add_argument("--version", action="version",
+                   version=f"celproj {__version__} (gpuemu {_gpuemu_version()})")
     sub = p.add_subparsers(dest="command")
     r = sub.add_parser("render", help="render a mesh (the default command)")
     _add_render_arguments(r)
@@ -377,7 +537,7 @@ def main(argv=None) -> int:
     argv = _attach_negative_values(parser, argv)
     commands = {"render", "vertex-demo", *_SUBCOMMANDS}
     # No command (or only render options): the default job is `render`.
-    if not argv or (argv[0] not in commands and argv[0] not in ("-h", "--help")):
+    if not argv or (argv[0] not in commands and argv[0] not in ("-h", "--help", "--version")):
         argv = ["render"] + argv
     try:
         args = parser.parse_args(argv)

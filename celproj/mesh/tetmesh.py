@@ -24,10 +24,53 @@ import numpy as np
 from ..errors import MeshError, MeshQualityWarning, MeshRepairWarning, format_indices
 
 __all__ = ["TetMesh", "MeshError", "MeshRepairWarning", "MeshQualityWarning",
-           "TET_EDGES", "format_indices"]
+           "TET_EDGES", "format_indices", "as_vtk_bounds", "as_corner_bounds", "VtkBounds"]
 
 #: The six edges of a tetrahedron as local vertex pairs.
 TET_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]], dtype=np.int64)
+
+
+class VtkBounds(np.ndarray):
+    """A ``(6,)`` float64 array of bounds in VTK's order (:attr:`TetMesh.bounds`) that warns
+    when reshaped to ``(2, 3)``: that was how callers read the corners when
+    :attr:`TetMesh.bounds` was the ``(2, 3)`` array, and with VTK's order it mixes the axes
+    (use :attr:`TetMesh.corners` or :func:`as_corner_bounds`)."""
+
+    def __new__(cls, values):
+        return np.asarray(values, dtype=np.float64).reshape(6).view(cls)
+
+    def reshape(self, *shape, **kw):
+        want = shape[0] if len(shape) == 1 and isinstance(shape[0], tuple) else shape
+        if tuple(want) in ((2, 3), (2, -1), (-1, 3)):
+            import warnings
+            warnings.warn("TetMesh.bounds is in VTK's order (xmin, xmax, ymin, ymax, zmin, "
+                          "zmax) now: reshape(2, 3) does not give the min and max corners; "
+                          "use TetMesh.corners (or celproj.mesh.tetmesh.as_corner_bounds)",
+                          FutureWarning, stacklevel=2)
+        return np.asarray(self).reshape(*shape, **kw)
+
+
+def as_corner_bounds(bounds) -> np.ndarray:
+    """Bounds as the ``(2, 3)`` min and max corners, float64.
+
+    Accepts VTK's order, 6 numbers ``(xmin, xmax, ymin, ymax, zmin, zmax)`` (what
+    :attr:`TetMesh.bounds`, vtkDataSet::GetBounds and PyVista's ``bounds`` give), or the
+    ``(2, 3)`` corners (:attr:`TetMesh.corners`); the shape tells them apart.
+    """
+    b = np.asarray(bounds, dtype=np.float64)
+    if b.shape == (2, 3):
+        return b.copy()
+    if b.shape == (6,):
+        return np.stack([b[0::2], b[1::2]])
+    raise ValueError(f"bounds want VTK's 6 numbers (xmin, xmax, ymin, ymax, zmin, zmax) or "
+                     f"the (2, 3) min and max corners, got shape {b.shape}")
+
+
+def as_vtk_bounds(bounds) -> np.ndarray:
+    """Bounds in VTK's order ``(xmin, xmax, ymin, ymax, zmin, zmax)`` (6,) float64, from
+    either form :func:`as_corner_bounds` accepts."""
+    c = as_corner_bounds(bounds)
+    return np.stack([c[0], c[1]], axis=1).reshape(6)
 
 
 @dataclass(eq=False)
@@ -48,6 +91,9 @@ class TetMesh:
         Name of the rendered field (``"scalar"`` unless a reader chose one).
     name : str
         Free-form description (file name, generator call).
+    notes : tuple of str
+        What was done to the data on its way in (cells split, cell data converted); a
+        render's ``stats["notes"]`` repeats them.
 
     Notes
     -----
@@ -63,6 +109,7 @@ class TetMesh:
     point_data: dict = field(default_factory=dict)
     scalar_name: str = "scalar"
     name: str = ""
+    notes: tuple = ()
 
     def __post_init__(self):
         self.points = np.ascontiguousarray(self.points, dtype=np.float64)
@@ -91,6 +138,7 @@ class TetMesh:
                                 f"({self.points.shape[0]}), got {v.shape[0]}")
             pd[str(k)] = v
         self.point_data = pd
+        self.notes = tuple(str(n) for n in self.notes)
         self._cache = {}
 
     # ------------------------------------------------------------------ sizes
@@ -109,7 +157,20 @@ class TetMesh:
     # ------------------------------------------------------------- derived data
     @property
     def bounds(self) -> np.ndarray:
-        """``(2, 3)`` float64: minimum and maximum corner of the bounding box."""
+        """``(6,)`` float64 in VTK's order: ``(xmin, xmax, ymin, ymax, zmin, zmax)`` (as
+        vtkDataSet::GetBounds and PyVista's ``bounds``).
+
+        Until celproj 0.x this was the ``(2, 3)`` array of the min and max corners, now
+        :attr:`corners`. Every celproj function that takes bounds accepts either form
+        (:func:`as_corner_bounds`); ``mesh.bounds.reshape(2, 3)``, the old way to be sure of
+        the corners, now warns (FutureWarning), since it would mix the axes.
+        """
+        return VtkBounds(as_vtk_bounds(self.corners))
+
+    @property
+    def corners(self) -> np.ndarray:
+        """``(2, 3)`` float64: minimum and maximum corner of the bounding box (what
+        :attr:`bounds` was before it took VTK's order)."""
         return np.stack([self.points.min(axis=0), self.points.max(axis=0)])
 
     @property
@@ -165,13 +226,14 @@ class TetMesh:
         fields.setdefault(self.scalar_name, self.scalars)
         if name not in fields:
             raise MeshError(f"no point field {name!r}; available: {', '.join(sorted(fields))}")
-        m = TetMesh(self.points, self.cells, fields[name], fields, name, self.name)
+        m = TetMesh(self.points, self.cells, fields[name], fields, name, self.name, self.notes)
         m._cache = {k: v for k, v in self._cache.items() if k in ("max_edge",)}
         return m
 
     def with_cells(self, cells: np.ndarray) -> "TetMesh":
         """The same points and fields with another cell array."""
-        return TetMesh(self.points, cells, self.scalars, self.point_data, self.scalar_name, self.name)
+        return TetMesh(self.points, cells, self.scalars, self.point_data, self.scalar_name,
+                       self.name, self.notes)
 
     def connectivity(self, convention: str = "standard"):
         """Cached :class:`celproj.mesh.connectivity.Connectivity` of this mesh (see that module)."""

@@ -15,10 +15,10 @@ import numpy as np
 from ..errors import RenderError
 from ..optics.transfer import load_tf
 from .attributes import recentre_mode, recentre_origin
-from .camera import Camera, parse_size
-from .paths import PATHS
+from .camera import Camera, ViewCamera, load_camera, parse_size
+from .paths import PATHS, PERSPECTIVE_PATHS
 
-__all__ = ["RenderOptions", "validate_options", "validate_force", "left_out_part", "FORCEABLE",
+__all__ = ["RenderOptions", "validate_options", "resolve_camera", "validate_force", "left_out_part", "FORCEABLE",
            "ALL_PATHS", "EXTRA_PATHS", "DEFAULT_SIZE", "DEFAULT_VIEW", "DEFAULT_TABLE_SIZE",
            "DEFAULT_BATCH_CELLS", "DEFAULT_EDGE_FIX"]
 
@@ -167,17 +167,39 @@ def _edge_fix_option(edge_fix) -> tuple[bool, bool]:
     return bool(edge_fix), asked
 
 
+def resolve_camera(mesh, camera, size=None) -> Camera:
+    """``camera`` as a :class:`Camera`: a Camera as it is; a :class:`ViewCamera` (VTK's
+    parameters) for the window ``size`` (default 256x256), its clipping range fitted to the
+    mesh's bounds where it has none; a dict or a JSON file (:func:`load_camera`) either way.
+    A :class:`~celproj.errors.RenderError` for anything else."""
+    if isinstance(camera, Camera):
+        return camera
+    try:
+        if not isinstance(camera, ViewCamera):
+            if not isinstance(camera, (str, dict)) and not hasattr(camera, "__fspath__"):
+                raise ValueError(f"wants a Camera, a ViewCamera, a dict or a JSON file, got "
+                                 f"{type(camera).__name__}")
+            camera = load_camera(camera)
+        if isinstance(camera, ViewCamera):
+            w, h = parse_size(size if size is not None else DEFAULT_SIZE)
+            return camera.to_camera(w, h, mesh.bounds)
+        return camera
+    except (OSError, ValueError) as exc:
+        label = camera if isinstance(camera, str) else type(camera).__name__
+        raise RenderError(f"camera {label!s}: {exc}") from None
+
+
 def _camera_option(mesh, camera, size, view, zoom, path):
     """The camera and window size; a perspective camera is refused (orthographic paths)."""
     if camera is not None:
-        try:
-            cam = camera if isinstance(camera, Camera) else Camera.load(camera)
-        except (OSError, ValueError) as exc:
-            raise RenderError(f"camera {camera!s}: {exc}") from None
+        cam = resolve_camera(mesh, camera, size)
         if size is not None:
-            # An explicit size wins: same matrices, the viewport of the new window.
+            # An explicit size wins: same matrices, the viewport of the new window (the VTK
+            # parameters stay with them where the window is the one they were made for).
             w, h = parse_size(size)
-            cam = Camera(cam.modelview, cam.projection, (0, 0, w, h))
+            same = tuple(cam.viewport) == (0, 0, w, h)
+            cam = Camera(cam.modelview, cam.projection, (0, 0, w, h),
+                         cam.view if same else None)
         else:
             w, h = cam.viewport[2] + cam.viewport[0], cam.viewport[3] + cam.viewport[1]
     else:
@@ -189,13 +211,16 @@ def _camera_option(mesh, camera, size, view, zoom, path):
         if not (np.isfinite(zoom) and zoom > 0):
             raise RenderError(f"zoom must be positive, got {zoom!r}")
         cam = Camera.orbit(mesh.bounds, w, h, az, el, zoom)
-    if cam.is_perspective:
-        what = ("the reference ray caster" if path == "reference" else
-                "the cell projection (its vertex program takes one view direction, c[12], "
-                "for every ray)")
-        raise RenderError(f"path {path!r}: {what} is orthographic only; the camera is "
-                          f"perspective: use path 'raycast' (--path raycast), which renders "
-                          f"perspective cameras")
+    if path in PERSPECTIVE_PATHS and not cam.is_perspective:
+        raise RenderError(f"path {path!r} renders perspective cameras (the perspective "
+                          f"program); for a parallel view use geforce3, radeon8500 or float")
+    if cam.is_perspective and path not in ("reference", "float") + PERSPECTIVE_PATHS:
+        what = ("the slides' cell projection (its vertex program takes one view direction, "
+                "c[12], for every ray)")
+        raise RenderError(f"path {path!r}: {what} is orthographic only on this path; the "
+                          f"camera is perspective: use path 'float' or 'radeon9700' (the "
+                          f"perspective program), 'raycast' (--path raycast) or 'reference', "
+                          f"which render perspective cameras")
     return cam, w, h
 
 
@@ -206,14 +231,15 @@ def validate_options(mesh, *, size=None, path: str = "geforce3", model: str = "e
                      batch_cells: int = DEFAULT_BATCH_CELLS, ordering: str = "auto",
                      progress=None, engine: str = "fused", model_options: dict | None = None,
                      edge_fix=None, reference_tol: float = 1e-6, force=(), recentre="auto",
-                     draw_observers=()) -> RenderOptions:
+                     draw_observers=(), scalar_range=None, unit_distance=None) -> RenderOptions:
     """Check a render's keywords (those of :func:`celproj.projection.renderer.render`) for
     ``mesh``; raises :class:`~celproj.errors.RenderError` naming the first bad one.
 
     ``force`` must already have passed :func:`validate_force`.
     """
-    if path not in ALL_PATHS:
-        raise RenderError(f"unknown path {path!r}; paths: {', '.join(ALL_PATHS)}")
+    if path not in ALL_PATHS + PERSPECTIVE_PATHS:
+        raise RenderError(f"unknown path {path!r}; paths: "
+                          f"{', '.join(ALL_PATHS + PERSPECTIVE_PATHS)}")
     edge_fix, edge_fix_asked = _edge_fix_option(edge_fix)
     cam, w, h = _camera_option(mesh, camera, size, view, zoom, path)
     _pow2("table size", table_size)
@@ -234,7 +260,7 @@ def validate_options(mesh, *, size=None, path: str = "geforce3", model: str = "e
         origin = recentre_origin(mesh.bounds, recentre)
     except ValueError as exc:
         raise RenderError(str(exc)) from None
-    tf_obj = load_tf(tf, mesh)
+    tf_obj = load_tf(tf, mesh, scalar_range=scalar_range, unit_distance=unit_distance)
     return RenderOptions(
         path=path, model=model, width=w, height=h, camera=cam,
         camera_given=camera is not None, view=view, zoom=zoom, tf=tf_obj,

@@ -47,7 +47,7 @@ from .camera import Camera
 from .models import ModelRequest, model_setup
 from .options import (ALL_PATHS, DEFAULT_BATCH_CELLS, DEFAULT_EDGE_FIX, DEFAULT_SIZE,
                       DEFAULT_TABLE_SIZE, DEFAULT_VIEW, EXTRA_PATHS, FORCEABLE, RenderOptions,
-                      left_out_part, validate_force, validate_options)
+                      left_out_part, resolve_camera, validate_force, validate_options)
 from .paths import TableResources, get_path
 
 __all__ = ["render", "Renderer", "RenderResult", "load_mesh", "load_tf", "default_tf",
@@ -67,6 +67,34 @@ def _forced_lighting(text: str) -> str:
              "MAD R3, c[33], R2, R3;"]
     i = text.rindex("END")
     return text[:i] + "\n".join(block) + "\n" + text[i:]
+
+
+#: The float path's vertex program for perspective cameras (docs/cell_projection.md,
+#: "Perspective").
+PERSPECTIVE_PROGRAM = "weiler2002/cellproj_perspective.vp"
+
+
+def _perspective_check(setup, opts) -> str | None:
+    """A perspective camera on the float path: the emulated programs it has are the default
+    emission-absorption ones (cellproj.vp's perspective variant); the edge fix (a rewrite of
+    cellproj.vp) is not made for it. Returns the note saying the default edge fix is off (None
+    when it was off), raises RenderError for what cannot render in perspective."""
+    if setup.vertex_program_text is not None or setup.shader is not None or \
+            setup.stage is not None or setup.vertex_program != "weiler2002/cellproj.vp":
+        raise RenderError(f"a perspective camera on the float path renders the models of "
+                          f"cellproj.vp (ea); model {setup.name!r} has programs of its own "
+                          f"that are orthographic only: use path 'reference' or 'raycast'")
+    if opts.path == "radeon9700" and setup.table != "3d":
+        raise RenderError(f"the radeon9700 path renders the models with the 3D table (ea, "
+                          f"absorption), not {setup.name!r}: use path 'float' or 'reference'")
+    if opts.edge_fix:
+        if opts.edge_fix_asked:
+            raise RenderError("--edge-fix on is a rewrite of the orthographic cellproj.vp; "
+                              "the perspective program renders without it (edge_fix='off')")
+        opts.edge_fix = False
+        return ("edge fix off: a perspective camera renders with "
+                f"{PERSPECTIVE_PROGRAM}, which the edge fix does not rewrite")
+    return None
 
 
 def _default_edge_fix_fails(setup, path: str) -> str | None:
@@ -142,6 +170,14 @@ class _Progress:
             sys.stderr.flush()
 
 
+def _tf_settings(tf) -> dict:
+    """``tf_range`` (the scalars the map spans) and ``extinction_unit`` (what its opacity means)
+    for the ``--json`` settings."""
+    if tf is None:
+        return {}
+    return {"tf_range": [float(v) for v in tf.domain], "extinction_unit": tf.extinction_unit}
+
+
 # ------------------------------------------------------------------------------ renderer
 class Renderer:
     """A mesh prepared for cell projection: the vertex arrays are built once (per scalar
@@ -162,7 +198,7 @@ class Renderer:
             raise RenderError("the mesh has no cells")
         if not self.mesh.max_edge_length() > 0:
             # every cell is a point: nothing to project, and no length D to scale by
-            b = self.mesh.bounds
+            b = self.mesh.corners
             span = float(np.max(b[1] - b[0]))
             raise RenderError(
                 f"all {self.mesh.n_cells} cells have zero size: " +
@@ -173,7 +209,8 @@ class Renderer:
         self._arrays: dict = {}
         self._edge_attribs: dict = {}
         self.mesh_label = "default scene (combustion chamber)" if mesh is None else \
-            (str(mesh) if not isinstance(mesh, TetMesh) else (self.mesh.name or "TetMesh"))
+            (str(mesh) if isinstance(mesh, (str, bytes)) or hasattr(mesh, "__fspath__")
+             else (self.mesh.name or "TetMesh"))
 
     def arrays(self, s_range, recentre="auto"):
         """The vertex arrays for the scalar mapping ``s_range`` (cached), relative to the origin
@@ -206,7 +243,7 @@ class Renderer:
                ordering: str = "auto", progress=None, engine: str = "fused",
                model_options: dict | None = None, edge_fix=None,
                reference_tol: float = 1e-6, force=(), recentre="auto",
-               draw_observers=()) -> RenderResult:
+               draw_observers=(), scalar_range=None, unit_distance=None) -> RenderResult:
         """Render one image. Parameters as :func:`render`.
 
         The steps, one method each: the options checked (:func:`validate_options`) and the
@@ -222,6 +259,11 @@ class Renderer:
             # the options it cannot honour (iso-values, lights, the edge fix) with a
             # RenderError. Its own options (max_passes, time_limit, ...) come as model_options.
             from ..raycast.caster import render_for_path
+            if camera is not None:
+                camera = resolve_camera(self.mesh, camera, size)
+            if scalar_range is not None or unit_distance is not None:
+                tf = load_tf(tf, self.mesh, scalar_range=scalar_range,
+                             unit_distance=unit_distance)
             return render_for_path(
                 self, size=size, model=model, tf=tf, view=view, zoom=zoom, camera=camera,
                 table_size=table_size, length_size=length_size, engine=engine, iso=iso,
@@ -232,7 +274,8 @@ class Renderer:
             length_size=length_size, min_texture_size=min_texture_size, precision=precision,
             batch_cells=batch_cells, ordering=ordering, progress=progress, engine=engine,
             model_options=model_options, edge_fix=edge_fix, reference_tol=reference_tol,
-            force=force, recentre=recentre, draw_observers=draw_observers)
+            force=force, recentre=recentre, draw_observers=draw_observers,
+            scalar_range=scalar_range, unit_distance=unit_distance)
         setup, req, fix_note = self._model(opts)
         if path == "reference":
             return self._render_reference(setup, opts.camera, opts.width, opts.height, t_start,
@@ -259,12 +302,17 @@ class Renderer:
         req = ModelRequest(tf=opts.tf, iso=opts.iso, lights=opts.lights, path=opts.path,
                            scalar_range=mesh.scalar_range, options=dict(opts.model_options),
                            default_tf=lambda: default_tf(mesh),
-                           bounds=np.asarray(mesh.bounds, np.float64).reshape(2, 3),
+                           bounds=mesh.corners,
                            edge_fix=opts.edge_fix, origin=opts.origin)
         try:
             setup = model_setup(opts.model, req)
             fix_note = None
-            if opts.edge_fix and not opts.edge_fix_asked and opts.path != "reference":
+            if opts.camera.is_perspective and opts.path in ("float", "radeon9700"):
+                fix_note = _perspective_check(setup, opts)
+                if fix_note is not None:
+                    req.edge_fix = False
+                    setup = model_setup(opts.model, req)
+            elif opts.edge_fix and not opts.edge_fix_asked and opts.path != "reference":
                 fix_note = _default_edge_fix_fails(setup, opts.path)
                 if fix_note is not None:
                     # The fix was the default, not asked for: this model's program cannot take
@@ -324,7 +372,12 @@ class Renderer:
                       engine=opts.engine)
         for o in opts.draw_observers:
             ctx.add_draw_observer(o)
-        text, source = pth.vertex_program(setup)
+        perspective = cam.is_perspective
+        if perspective:
+            from gpuemu import programs
+            text, source = programs.read(PERSPECTIVE_PROGRAM), PERSPECTIVE_PROGRAM
+        else:
+            text, source = pth.vertex_program(setup)
         edge_params = {}
         if opts.edge_fix:
             from .edges import apply_edge_fix, edge_fix_parameters
@@ -363,6 +416,9 @@ class Renderer:
         # docs/cell_projection.md) keeps the relative width it has with the slides' value.
         invalid = 1000.0 * max(1.0, run.thickness)
         params = program_parameters(cam, run.thickness, invalid=invalid, origin=arrays.origin)
+        if perspective:
+            # c[12] = (E, 1): the eye in the arrays' coordinates (relative to their origin)
+            params[12] = np.append(cam.eye_point() - arrays.origin, 1.0).astype(np.float32)
         for i in (8, 11, 12, 18, 19, 20):
             ctx.ProgramParameter4fvNV(gl.VERTEX_PROGRAM_NV, i, params[i])
         for i, v in {**edge_params, **setup.parameters}.items():
@@ -374,8 +430,16 @@ class Renderer:
             ctx.VertexAttribPointerNV(attr, 4, gl.FLOAT, 0, arr)
             ctx.EnableClientState(gl.VERTEX_ATTRIB_ARRAY0_NV + attr)
         # the plugged stages' own (staged) kernels: Numba's behind the fused engine
-        path_info = pth.configure(ctx, setup, run.res,
-                                  engine="numba" if opts.engine == "fused" else opts.engine)
+        if perspective and opts.path == "float":
+            from .paths.float_ import PerspectiveFloatShader
+            shader = PerspectiveFloatShader(setup, run.res)
+            ctx.set_fragment_shader(shader)
+            path_info = dict(shader.info)
+        elif perspective and opts.path != "radeon9700":
+            raise RenderError(f"path {opts.path!r} has no perspective fragment stage")
+        else:
+            path_info = pth.configure(ctx, setup, run.res,
+                                      engine="numba" if opts.engine == "fused" else opts.engine)
         ctx.Enable(gl.CULL_FACE)
         ctx.CullFace(gl.BACK)
         b = setup.blend
@@ -415,7 +479,12 @@ class Renderer:
         order_info = None
         if setup.sort or "sort" in run.forced:
             from .ordering import visibility_order
-            o = visibility_order(mesh, direction=-towards, method=opts.ordering)
+            if opts.camera.is_perspective:
+                # MPVO from the eye point: each interior face orders its two cells as seen
+                # from E (celproj.projection.ordering)
+                o = visibility_order(mesh, eye=opts.camera.eye_point(), method=opts.ordering)
+            else:
+                o = visibility_order(mesh, direction=-towards, method=opts.ordering)
             order = o.order
             order_info = {"method": o.method, "exact": bool(o.exact),
                           "cycles_broken": int(o.cycles_broken)}
@@ -488,6 +557,7 @@ class Renderer:
             "settings": {
                 "mesh": self.mesh_label, "scalar": mesh.scalar_name, "path": path,
                 "model": setup.name, "tf": getattr(setup.tf, "name", None) if setup.tf else None,
+                **_tf_settings(setup.tf),
                 "iso": list(opts.iso), "size": f"{opts.width}x{opts.height}",
                 "view": None if opts.camera_given else [float(v) for v in view],
                 "zoom": None if opts.camera_given else float(zoom),
@@ -520,7 +590,7 @@ class Renderer:
             "engines": dict(ctx.engine_draws),
             "left_out": left_out,
             "forced": run.forced,
-            "notes": notes,
+            "notes": list(self.mesh.notes) + notes,
         }
 
     def _render_reference(self, setup, cam, w, h, t_start, tol, progress, req, table_size):
@@ -552,6 +622,7 @@ class Renderer:
             "settings": {
                 "mesh": self.mesh_label, "scalar": self.mesh.scalar_name, "path": "reference",
                 "model": setup.name, "tf": getattr(setup.tf, "name", None) if setup.tf else None,
+                **_tf_settings(setup.tf),
                 "iso": list(req.iso), "size": f"{w}x{h}", "tol": tol,
                 "reference_options": {k: (v.tolist() if isinstance(v, np.ndarray) else v)
                                       for k, v in kw.items()},
@@ -565,7 +636,7 @@ class Renderer:
             "cells_per_second": round(self.mesh.n_cells / max(times["total"], 1e-9), 1),
             "reference": scalar,
             "left_out": ["the emulated pipeline (exact float64 ray casting, celproj.reference)"],
-            "notes": [],
+            "notes": list(self.mesh.notes),
         }
         return RenderResult(np.ascontiguousarray(img, np.float32), stats, cam, "float64")
 
@@ -609,12 +680,25 @@ def render(mesh=None, *, scalar: str | None = None, **kw) -> RenderResult:
         ``"ea"``, ``"emission"``, ``"absorption"``, ``"mip"`` (and whatever
         :mod:`celproj.projection.models` registers, e.g. ``"iso"``).
     tf : TransferFunction, preset name or ParaView JSON, optional
+        A name is celproj's (:data:`celproj.optics.transfer.PRESETS`) or any matplotlib
+        colormap; a named or JSON map is rescaled onto ``scalar_range`` (default the data
+        range), a ParaView JSON map's opacity is VTK's (extinction = opacity /
+        ``unit_distance``).
+    scalar_range : (min, max), optional
+        The scalars the transfer function spans (a TransferFunction is rescaled onto it too).
+    unit_distance : float, optional
+        VTK's ScalarOpacityUnitDistance in mesh units (for a JSON map default ParaView's,
+        :func:`celproj.optics.transfer.default_unit_distance`; a named map takes its opacity
+        ramp 0..1 with it).
     iso : sequence of float, optional
     lights : list of (direction (3,), colour (3,)), optional
     view : (azimuth, elevation) degrees
     zoom : float
-    camera : Camera or path of a ``--json``/camera JSON file, optional
-        Overrides ``view`` and ``zoom``. Orthographic on every path but ``"raycast"``: a
+    camera : Camera, ViewCamera, dict or path of a ``--json``/camera JSON file, optional
+        Overrides ``view`` and ``zoom``. A :class:`~celproj.projection.camera.ViewCamera`
+        (VTK's position, focal point, view up, view angle, parallel scale, projection) is
+        turned into matrices for the window (``size``), its clipping range fitted to the
+        mesh's bounds where it has none. Orthographic on every path but ``"raycast"``: a
         perspective camera is refused there with a :class:`RenderError`.
     table_size : int
         Pre-integration table texels per scalar axis (power of two); ``length_size`` for the

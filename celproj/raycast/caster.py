@@ -591,6 +591,8 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
     stats = {
         "settings": {"mesh": m.name or "TetMesh", "scalar": m.scalar_name, "path": "raycast",
                      "model": "ea", "tf": getattr(tf_obj, "name", None), "size": f"{w}x{h}",
+                     "tf_range": [float(v) for v in tf_obj.domain],
+                     "extinction_unit": tf_obj.extinction_unit,
                      "view": None if camera is not None else [float(v) for v in view],
                      "zoom": float(zoom), "perspective": perspective,
                      "table_size": int(table_size), "length_size": n_l,
@@ -618,7 +620,7 @@ def render_raycast(mesh=None, *, camera: Camera | None = None, size=(256, 256),
         "times": {k: round(v, 6) for k, v in times.items()},
         "left_out": [] if reentry or tex.convex else
         ["re-entry of rays into the non-convex mesh (reentry=False)"],
-        "notes": [],
+        "notes": list(getattr(m, "notes", ())),
     }
     if ended["stuck"]:
         stats["notes"].append(f"{ended['stuck']} rays stopped after {STUCK_STEPS} steps in a "

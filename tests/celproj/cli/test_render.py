@@ -80,7 +80,7 @@ def test_camera_file_gives_the_same_matrices(mesh_file, tmp_path, capsys):
     (["--iso", "a,b"], "--iso"),
     (["--tf", "nonexistent-preset"], "not a preset"),
     (["--table-size", "100"], "power of two"),
-    (["-o", "x.jpg"], ".png or .exr"),
+    (["-o", "x.notanimage"], "no image format for .notanimage"),   # .jpg is written now
     (["--model", "xray"], "unknown model"),
     (["--light", "0,0,0"], "--light wants"),
     (["--light", "1,2"], "--light wants"),
@@ -469,10 +469,14 @@ def test_a_perspective_camera_file_is_refused_naming_the_ray_caster(mesh_file, t
     assert code == 0, err
     cam = tmp_path / "persp.json"
     cam.write_text(out)
-    for path in ("geforce3", "float", "reference"):
+    for path in ("geforce3", "radeon8500"):
         code, _, err = run(["render", mesh_file, "-o", tmp_path / "q.png", "--camera", cam,
                             "--path", path], capsys)
         assert code == 2 and "orthographic only" in err and "--path raycast" in err, err
+    for path in ("float", "reference"):       # these render perspective cameras now
+        code, _, err = run(["render", mesh_file, "-o", tmp_path / "q.png", "--camera", cam,
+                            "--path", path], capsys)
+        assert code == 0, err
     code, _, err = run(["render", mesh_file, "-o", tmp_path / "q.png", "--camera", cam,
                         "--path", "raycast"], capsys)
     assert code == 0, err
