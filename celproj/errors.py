@@ -10,7 +10,7 @@ from __future__ import annotations
 import numpy as np
 
 __all__ = ["MeshError", "MeshRepairWarning", "MeshQualityWarning", "TransferFunctionError",
-           "RenderError", "RaycastError", "format_indices"]
+           "RenderError", "RaycastError", "DistributedError", "format_indices"]
 
 
 class MeshError(ValueError):
@@ -43,3 +43,8 @@ def format_indices(idx, limit: int = 8) -> str:
     shown = ", ".join(str(int(i)) for i in idx[:limit])
     more = f", ... {idx.size - limit} more" if idx.size > limit else ""
     return f"{shown}{more}"
+
+
+class DistributedError(RenderError):
+    """Bad ``--scheduler`` / ``--bricks`` arguments, Dask missing, or a cluster that cannot be
+    reached (a RenderError: the CLI's exit status 2)."""

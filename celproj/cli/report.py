@@ -35,6 +35,11 @@ def add_parser(sub):
                    help="also write the Pareto table into PAGE.md between its "
                         "'<!-- BEGIN/END celproj report error-vs-time -->' markers")
     e.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    e.add_argument("--scheduler", default="none", metavar="none|local[:N]|tcp://HOST:PORT",
+                   help="where the renders run: none (this process, the default), local[:N] "
+                        "(a Dask LocalCluster of N worker processes, started and stopped "
+                        "here), or an existing Dask scheduler's address; needs "
+                        "pip install 'gpuemu[distributed]' (docs/distributed.md)")
     s = rs.add_parser("stability", help="the suite of stiff and extreme scenes on every path",
                       description="Render the named hard scenes with every path and the "
                       "reference; write DIR/stability.md, DIR/stability.csv and "
@@ -48,6 +53,11 @@ def add_parser(sub):
                    help="also write the summary table into PAGE.md between its "
                         "'<!-- BEGIN/END celproj report stability -->' markers")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress lines")
+    s.add_argument("--scheduler", default="none", metavar="none|local[:N]|tcp://HOST:PORT",
+                   help="where the renders run: none (this process, the default), local[:N] "
+                        "(a Dask LocalCluster of N worker processes, started and stopped "
+                        "here), or an existing Dask scheduler's address; needs "
+                        "pip install 'gpuemu[distributed]' (docs/distributed.md)")
     p.set_defaults(_report_parser=p)
     return p
 
@@ -71,6 +81,8 @@ def report_command(args, out=None, err=None) -> int:
             return 2
     log = None if getattr(args, "quiet", False) else (lambda msg: print(msg, file=err, flush=True))
     try:
+        from ..distributed.scheduler import parse_scheduler
+        scheduler = parse_scheduler(getattr(args, "scheduler", "none"))
         if which == "error-vs-time":
             from ..reports.error_vs_time import error_vs_time
             try:
@@ -85,9 +97,11 @@ def report_command(args, out=None, err=None) -> int:
                 f" -o {args.output}" + (" --full" if args.full else "")
             rows = error_vs_time(args.mesh, args.output, full=args.full, repeats=args.repeats,
                                  size=args.size, view=view, y=args.metric, command=cmd, log=log,
-                                 doc=args.doc)
+                                 doc=args.doc, scheduler=scheduler)
+            bad = [r for r in rows if r.get("error")]
             print(f"celproj report: wrote {args.output}/results.csv, error_vs_time.png, "
-                  f"report.md ({len(rows)} settings)", file=out)
+                  f"report.md ({len(rows)} settings"
+                  + (f", {len(bad)} failed: see report.md" if bad else "") + ")", file=out)
             return 0
         from ..reports import stability
         if args.list:
@@ -102,10 +116,12 @@ def report_command(args, out=None, err=None) -> int:
                 raise RenderError(f"unknown case(s) {', '.join(bad)}; cases: "
                                   f"{', '.join(sorted(known))}")
         results = stability.stability_report(args.output, size=args.size, names=names, log=log,
-                                             doc=args.doc)
+                                             doc=args.doc, scheduler=scheduler)
         failed = [r for r in results if not r["ok"]]
+        crashed = [r for r in results if str(r.get("note", "")).startswith("FAILED")]
         print(f"celproj report: wrote {args.output}/stability.md ({len(results)} renders, "
-              f"{len(failed)} outside their property)", file=out)
+              f"{len(failed)} outside their property"
+              + (f", {len(crashed)} failed to run" if crashed else "") + ")", file=out)
         return 0
     except RenderError as exc:
         print(f"celproj report: error: {exc}", file=err)

@@ -296,8 +296,145 @@ def _render_raycast(mesh, group, camera, tf, repeats, encoded):
     return results
 
 
+@dataclass(frozen=True)
+class _Scene:
+    """What every task of a sweep shares (scattered once to a cluster): the mesh, the TFs, the
+    view and the reference's tolerance."""
+
+    mesh: object
+    tf: object                     # emission-absorption TF (default_tf of the mesh, or given)
+    user_tf: object                # the TF given (None: each other model's own default)
+    view: tuple
+    reference_tol: float
+
+    def tf_for(self, model):
+        return self.tf if model == "ea" else self.user_tf
+
+
+# Per process (in this one, or on each worker): one Renderer per scene mesh, so the tasks a
+# process runs share its table cache and connectivity as the one-process sweep always did.
+_PROCESS_CACHE: dict = {}
+
+
+def _cached(mesh, what, build):
+    key = (id(mesh), what)
+    hit = _PROCESS_CACHE.get(key)
+    if hit is None or hit[0] is not mesh:
+        if len(_PROCESS_CACHE) > 16:
+            _PROCESS_CACHE.clear()
+        hit = (mesh, build())
+        _PROCESS_CACHE[key] = hit
+    return hit[1]
+
+
+def _renderer(mesh):
+    from ..projection.renderer import Renderer
+    return _cached(mesh, "renderer", lambda: Renderer(mesh))
+
+
+def _camera(scene, size):
+    from ..projection.camera import Camera
+    return Camera.orbit(scene.mesh.bounds, size, size, *scene.view)
+
+
+def _reference_task(scene: _Scene, size: int, model: str):
+    """The float64 reference of one size and model: ``(pixels, error bound, seconds)``."""
+    t0 = time.perf_counter()
+    # Through the renderer: the model's own optical model and clear colour.
+    res = _renderer(scene.mesh).render(path="reference", model=model, tf=scene.tf_for(model),
+                                       camera=_camera(scene, size), size=(size, size),
+                                       reference_tol=scene.reference_tol, progress=False)
+    return (res.pixels, float(res.stats["reference"]["max_error_bound"]),
+            time.perf_counter() - t0)
+
+
+def _row(scene, s: Setting, img, info, ref, repeats, accounting, saved=None):
+    from .accounting import describe, time_saved, total_saved
+
+    m = scene.mesh
+    ref_img, ref_bound, ref_seconds = ref
+    if s.model in OPAQUE_MODELS and s.path != "float":
+        # The opaque isosurfaces' framebuffer alpha is the filtered table alpha that
+        # passed the alpha test (0.5 .. 1), not an opacity: compare coverage.
+        img = np.array(img, copy=True)
+        img[..., 3] = (img[..., 3] > 0).astype(img.dtype)
+    fig = error_figures(img, ref_img)
+    row = {**asdict(s), "label": s.label(), "series": s.path,
+           "timing_dependent": int(s.timing_dependent), "repeats": int(repeats),
+           "cells": int(m.n_cells), "reference_bound": ref_bound,
+           "reference_seconds": ref_seconds, **fig}
+    row.update({k: v for k, v in info.items() if k != "left_out"})
+    row["left_out"] = "; ".join(info["left_out"])
+    row["error"] = ""
+    if accounting:
+        # Forced parts are measured per emulated setting (same scene, same process, the
+        # report's repeats); the ray caster's left-out parts have no switch.
+        if saved is None:
+            emulated = s.path != "raycast"
+            cam = _camera(scene, s.size)
+            saved = time_saved(
+                info["left_out"], m, cam, scene.tf_for(s.model), table_size=s.table_size,
+                repeats=repeats, renderer=_renderer(m) if emulated else None,
+                render_kwargs=_render_kwargs(s, cam, scene.tf_for(s.model)) if emulated
+                else None)
+        row["time_saved_s"] = total_saved(saved)
+        row["time_saved"] = describe(saved)
+    return row, saved
+
+
+def _check_reference(ref, s):
+    from ..distributed.scheduler import TaskFailure
+
+    if isinstance(ref, TaskFailure):
+        raise RuntimeError(f"its reference ({s.model} {s.size}x{s.size}) failed: {ref.error}")
+    return ref
+
+
+def _setting_task(scene: _Scene, s: Setting, ref, repeats: int, accounting: bool) -> list:
+    """One emulated setting: warm-up, timed renders, error against ``ref``, accounting."""
+    ref = _check_reference(ref, s)
+    img, info = _render_emulated(_renderer(scene.mesh), s, _camera(scene, s.size),
+                                 scene.tf_for(s.model), repeats)
+    return [_row(scene, s, img, info, ref, repeats, accounting)[0]]
+
+
+def _raycast_task(scene: _Scene, group: tuple, ref, repeats: int, accounting: bool) -> list:
+    """One ray-caster group (same size and table: the pass counts come from one frame)."""
+    from ..raycast.maps import encode_mesh
+
+    ref = _check_reference(ref, group[0])
+    encoded = _cached(scene.mesh, "encoded", lambda: encode_mesh(scene.mesh))
+    outputs = _render_raycast(scene.mesh, list(group), _camera(scene, group[0].size), scene.tf,
+                              repeats, encoded)
+    rows, saved = [], {}
+    for s in group:
+        img, info = outputs[s]
+        key = tuple(info["left_out"])
+        row, saved[key] = _row(scene, s, img, info, ref, repeats, accounting, saved.get(key))
+        rows.append(row)
+    return rows
+
+
+def failed_row(s: Setting, error: str, *, repeats: int, cells: int) -> dict:
+    """The row of a setting whose task failed: the setting, no figures, ``error``."""
+    return {**asdict(s), "label": s.label(), "series": s.path,
+            "timing_dependent": int(s.timing_dependent), "repeats": int(repeats),
+            "cells": int(cells), "error": error}
+
+
+def failed(rows) -> list:
+    """The rows whose task failed (``error`` set)."""
+    return [r for r in rows if r.get("error")]
+
+
+def succeeded(rows) -> list:
+    """The rows with figures (no ``error``)."""
+    return [r for r in rows if not r.get("error")]
+
+
 def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
-              reference_tol: float = 1e-7, accounting: bool = True, log=None) -> list[dict]:
+              reference_tol: float = 1e-7, accounting: bool = True, log=None,
+              scheduler=None, client=None) -> list[dict]:
     """Render every setting and measure its time and error.
 
     Parameters
@@ -315,102 +452,88 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
     accounting : bool
         Estimate the time saved by the left-out parts (:mod:`celproj.reports.accounting`).
     log : callable(str), optional
-        Progress messages.
+        Progress messages (``[done/total]`` per task).
+    scheduler : str, optional
+        ``none`` (default: this process), ``local[:N]`` or ``tcp://host:port``
+        (:mod:`celproj.distributed.scheduler`). Each emulated setting is one task, each
+        ray-caster group (size, table) one; the reference of each size and model is one task
+        whose image the settings' tasks share; the scene is scattered once.
+    client : dask.distributed.Client, optional
+        An open client to use instead of ``scheduler``.
 
     Returns
     -------
     list of dict
-        One row per setting (the keys of :data:`CSV_COLUMNS`).
+        One row per setting, in the order of ``settings`` (deduplicated) whatever the
+        scheduler (the keys of :data:`CSV_COLUMNS`). A setting whose task failed has a row
+        with ``error`` (``ExceptionType: message``) and no figures (:func:`failed`).
     """
-    from ..projection.camera import Camera
-    from ..projection.renderer import Renderer
+    import contextlib
+
+    from ..distributed.scheduler import TaskFailure, open_client, run_tasks
     from ..optics.transfer import default_tf
-    from .accounting import describe, time_saved, total_saved
 
     m = load_scene(mesh)
-    user_tf = tf
-    tf = tf if tf is not None else default_tf(m)
-
-    def tf_for(model):
-        return tf if model == "ea" else user_tf
-    renderer = Renderer(m)
+    scene = _Scene(m, tf if tf is not None else default_tf(m), tf, tuple(view),
+                   float(reference_tol))
     settings = _dedupe(list(settings))
-    refs, cams, saved_cache = {}, {}, {}
-    rows = []
-    encoded = None
-
-    def camera_for(size):
-        if size not in cams:
-            cams[size] = Camera.orbit(m.bounds, size, size, *view)
-        return cams[size]
-
-    def reference_for(size, model="ea"):
-        key = (size, model)
-        if key not in refs:
-            t0 = time.perf_counter()
-            # Through the renderer: the model's own optical model and clear colour.
-            res = renderer.render(path="reference", model=model, tf=tf_for(model),
-                                  camera=camera_for(size),
-                                  size=(size, size), reference_tol=reference_tol, progress=False)
-            refs[key] = (res.pixels, float(res.stats["reference"]["max_error_bound"]),
-                         time.perf_counter() - t0)
-            if log:
-                log(f"reference {model} {size}x{size}: {refs[key][2]:.2f} s, "
-                    f"error bound {refs[key][1]:.2g}")
-        return refs[key]
-
-    outputs = {}
-    ray_groups: dict = {}
+    ref_keys = list(dict.fromkeys((s.size, s.model) for s in settings))
+    jobs, ray_groups = [], {}
     for s in settings:
         if s.path == "raycast":
-            ray_groups.setdefault((s.size, s.table_size), []).append(s)
-            continue
-        t0 = time.perf_counter()
-        outputs[s] = _render_emulated(renderer, s, camera_for(s.size), tf_for(s.model), repeats)
-        if log:
-            log(f"{s.label()}: {outputs[s][1]['seconds']:.3f} s "
-                f"({time.perf_counter() - t0:.1f} s with repeats)")
-    for (size, _tbl), group in ray_groups.items():
-        if encoded is None:
-            from ..raycast.maps import encode_mesh
-            encoded = encode_mesh(m)
-        outputs.update(_render_raycast(m, group, camera_for(size), tf, repeats, encoded))
-        if log:
-            log(f"raycast {size}x{size} table {_tbl}: {len(group)} settings")
+            key = (s.size, s.table_size)
+            if key not in ray_groups:
+                ray_groups[key] = []
+                jobs.append(("raycast", ray_groups[key]))
+            ray_groups[key].append(s)
+        else:
+            jobs.append(("emulated", [s]))
 
-    for s in settings:
-        img, info = outputs[s]
-        ref, ref_bound, ref_seconds = reference_for(s.size, s.model)
-        if s.model in OPAQUE_MODELS and s.path != "float":
-            # The opaque isosurfaces' framebuffer alpha is the filtered table alpha that
-            # passed the alpha test (0.5 .. 1), not an opacity: compare coverage.
-            img = np.array(img, copy=True)
-            img[..., 3] = (img[..., 3] > 0).astype(img.dtype)
-        fig = error_figures(img, ref)
-        row = {**asdict(s), "label": s.label(), "series": s.path,
-               "timing_dependent": int(s.timing_dependent), "repeats": int(repeats),
-               "cells": int(m.n_cells), "reference_bound": ref_bound,
-               "reference_seconds": ref_seconds, **fig}
-        row.update({k: v for k, v in info.items() if k != "left_out"})
-        row["left_out"] = "; ".join(info["left_out"])
-        if accounting:
-            # Forced parts are measured per emulated setting (same scene, same run, the
-            # report's repeats); the ray caster's left-out parts have no switch.
-            emulated = s.path != "raycast"
-            key = (tuple(info["left_out"]), s if emulated else None, s.size, s.table_size)
-            if key not in saved_cache:
-                saved_cache[key] = time_saved(
-                    info["left_out"], m, camera_for(s.size), tf_for(s.model),
-                    table_size=s.table_size,
-                    repeats=repeats, renderer=renderer if emulated else None,
-                    render_kwargs=_render_kwargs(s, camera_for(s.size), tf_for(s.model))
-                    if emulated
-                    else None)
-            entries = saved_cache[key]
-            row["time_saved_s"] = total_saved(entries)
-            row["time_saved"] = describe(entries)
-        rows.append(row)
-    return rows
+    def job_label(kind, group):
+        s = group[0]
+        return (s.label() if kind == "emulated" else
+                f"raycast {s.size}px table {s.table_size} ({len(group)} settings)")
+
+    ctx = contextlib.nullcontext(client) if client is not None else open_client(scheduler,
+                                                                                log=log)
+    with ctx as cl:
+        if cl is None:
+            refs = dict(zip(ref_keys, run_tasks(
+                None, _reference_task, [(scene, size, model) for size, model in ref_keys],
+                labels=[f"reference {model} {size}x{size}" for size, model in ref_keys],
+                log=log, what="references")))
+            shared_scene = scene
+        else:
+            from ..distributed.scheduler import _guarded
+            shared_scene = cl.scatter(scene)          # once: every task reads it there
+            refs = {k: cl.submit(_guarded, _reference_task, f"reference {k[1]} {k[0]}",
+                                 (shared_scene, k[0], k[1]), {}, pure=False, retries=2)
+                    for k in ref_keys}
+        items = [(shared_scene, tuple(group), refs[(group[0].size, group[0].model)], repeats,
+                  accounting) for _kind, group in jobs]
+        # The two kinds of task share the argument list; one function per kind.
+        results = run_tasks(cl, _job_task, [(kind,) + it for (kind, _g), it in zip(jobs, items)],
+                            labels=[job_label(k, g) for k, g in jobs], log=log,
+                            what="settings")
+    by_setting = {}
+    for (kind, group), res in zip(jobs, results):
+        if isinstance(res, TaskFailure):
+            for s in group:
+                by_setting[s] = failed_row(s, res.error, repeats=repeats, cells=m.n_cells)
+        else:
+            for s, row in zip(group, res):
+                by_setting[s] = row
+    if log:
+        bad = failed(by_setting.values())
+        if bad:
+            log(f"{len(bad)} of {len(settings)} settings failed; listed in the report")
+    return [by_setting[s] for s in settings]
+
+
+def _job_task(kind, scene, group, ref, repeats, accounting):
+    if kind == "raycast":
+        return _raycast_task(scene, group, ref, repeats, accounting)
+    return _setting_task(scene, group[0], ref, repeats, accounting)
 
 
 # ------------------------------------------------------------------------------ analysis
@@ -447,7 +570,7 @@ CSV_COLUMNS = (["label", "series", "path", "model", "table_size", "min_texture_s
                + ["rmse", "max", "p99", "psnr"]
                + [f"{f}_{c}" for f in ("rmse", "max", "p99") for c in CHANNELS]
                + ["nan", "inf", "pixels", "reference_bound", "reference_seconds",
-                  "left_out", "time_saved_s", "time_saved"])
+                  "left_out", "time_saved_s", "time_saved", "error"])
 
 
 def write_csv(rows, path) -> None:
@@ -488,8 +611,9 @@ _STYLE = {"geforce3": ("tab:green", "o"), "radeon8500": ("tab:red", "s"),
 
 
 def ea_rows(rows) -> list:
-    """The emission-absorption rows (the sweep's main axis; rows without a model count)."""
-    return [r for r in rows if str(r.get("model") or "ea") == "ea"]
+    """The emission-absorption rows with figures (the sweep's main axis; rows without a model
+    count; failed settings are listed apart, :func:`failed`)."""
+    return [r for r in succeeded(rows) if str(r.get("model") or "ea") == "ea"]
 
 
 def plot(rows, path, y: str = "rmse", title: str | None = None) -> None:
@@ -541,14 +665,17 @@ def write_report(rows, path, *, mesh_label: str, command: str, y: str = "rmse",
                  png_name: str = "error_vs_time.png") -> None:
     """``report.md``: the plot, the Pareto front, the best setting per error target, the table
     (emission-absorption), the other models' rows, and the time saved per left-out part."""
+    bad = failed(rows)
+    rows = succeeded(rows)
     all_rows = rows
     others = [r for r in rows if str(r.get("model") or "ea") != "ea"]
     rows = ea_rows(rows)
+    repeats = int(float((rows or all_rows or bad or [{"repeats": 0}])[0]["repeats"]))
     front = set(pareto_front(rows, y=y))
     lines = [f"# Error against run time: {mesh_label}", "",
              f"Generated by `{command}`. Errors are against the exact float64 reference "
              f"(`celproj.reference`) of the same view and size, on premultiplied RGBA "
-             f"(`celproj.reports.metrics`); times are the median of {int(rows[0]['repeats'])} "
+             f"(`celproj.reports.metrics`); times are the median of {repeats} "
              f"warm renders (kernels compiled, table built). `*`: on the Pareto front of "
              f"{y.upper()} against time.", "", f"![error against time]({png_name})", "",
              f"## Fastest setting for each error target ({y.upper()})", "",
@@ -595,6 +722,13 @@ def write_report(rows, path, *, mesh_label: str, command: str, y: str = "rmse",
                          f"{_g(r['max'])} | {_g(r['p99'])} | {_g(r['psnr'])} | "
                          f"{int(float(r['nan']))}/{int(float(r['inf']))} | "
                          f"{r.get('left_out', '')} | {_g(r.get('time_saved_s', ''))} |")
+    if bad:
+        lines += ["", "## Failed settings", "",
+                  f"{len(bad)} setting(s) raised; every other setting finished and is above.",
+                  "", "| setting | error |", "|---|---|"]
+        for r in bad:
+            err = str(r["error"]).replace("|", "\\|").replace("\n", " ")
+            lines.append(f"| {r['label']} | {err} |")
     rows = all_rows
     order = sorted(range(len(rows)), key=lambda i: float(rows[i]["seconds"]))
     lines += ["", "Time saved (`celproj.reports.accounting`): per left-out part, `forced`: the "
@@ -633,10 +767,12 @@ def summary_table(rows, y: str = "rmse") -> str:
 
 def error_vs_time(mesh=None, out_dir="report", *, full: bool = False, repeats: int | None = None,
                   size: int | None = None, settings=None, view=(30.0, 20.0), y: str = "rmse",
-                  command: str | None = None, log=None, doc=None) -> list[dict]:
+                  command: str | None = None, log=None, doc=None, scheduler=None,
+                  client=None) -> list[dict]:
     """Run the sweep and write ``results.csv``, ``error_vs_time.png`` and ``report.md`` to
     ``out_dir`` (and, with ``doc``, the Pareto table into that Markdown file's
-    ``error-vs-time`` block). Returns the rows."""
+    ``error-vs-time`` block). ``scheduler`` / ``client``: where the tasks run
+    (:func:`run_sweep`). Returns the rows."""
     if mesh is None:
         mesh = "chamber" if full else "box:8"
     if settings is None:
@@ -644,7 +780,16 @@ def error_vs_time(mesh=None, out_dir="report", *, full: bool = False, repeats: i
         if size is not None and full:
             settings = [replace(s, size=size) for s in settings]
     repeats = repeats if repeats is not None else (5 if full else 3)
-    rows = run_sweep(mesh, settings, repeats=repeats, view=view, log=log)
+    rows = run_sweep(mesh, settings, repeats=repeats, view=view, log=log, scheduler=scheduler,
+                     client=client)
+    write_outputs(rows, out_dir, mesh=mesh, full=full, y=y, command=command, doc=doc)
+    return rows
+
+
+def write_outputs(rows, out_dir, *, mesh, full: bool = False, y: str = "rmse",
+                  command: str | None = None, doc=None) -> None:
+    """``results.csv``, ``error_vs_time.png`` and ``report.md`` of a sweep's rows (functions of
+    the rows alone: the same rows give the same bytes)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
     write_csv(rows, out / "results.csv")
@@ -656,4 +801,3 @@ def error_vs_time(mesh=None, out_dir="report", *, full: bool = False, repeats: i
     if doc is not None:
         from . import update_doc_block
         update_doc_block(doc, "error-vs-time", summary_table(rows, y=y))
-    return rows

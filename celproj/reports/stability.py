@@ -561,41 +561,146 @@ STABILITY_COLUMNS = ("case", "path", "nan", "inf", "max", "p99", "rmse", "bounde
                      "note")
 
 
+def _case_reference_task(name: str, size: int, reference_tol: float = 1e-7) -> dict:
+    """A case's reference, once (every path's task of the case compares against it)."""
+    case = get_case(name, size)
+    t0 = time.perf_counter()
+    ref, rstats = _reference(case, reference_tol)
+    return {"reference": ref, "reference_stats": rstats, "seconds": time.perf_counter() - t0,
+            "reference_check": {"finite": nonfinite_counts(ref) == (0, 0),
+                                "bounded": bounded(ref),
+                                "error_bound": float(rstats["max_error_bound"])}}
+
+
+def _case_path_task(name: str, size: int, path: str, ref, accounting: bool) -> dict:
+    """One case rendered by one path: image, stats, figures, check, seconds, time saved."""
+    from ..distributed.scheduler import TaskFailure
+    from ..projection.renderer import Renderer
+    from .accounting import describe, time_saved, total_saved
+
+    if isinstance(ref, TaskFailure):
+        raise RuntimeError(f"the case's reference failed: {ref.error}")
+    case = get_case(name, size)
+    renderer = Renderer(case.mesh)
+    t0 = time.perf_counter()
+    if path == "raycast":
+        # The multi-pass ray caster (celproj.raycast; emission-absorption only): reported,
+        # checked for finite and bounded; no error bound is claimed for it yet.
+        from ..raycast.caster import render_raycast
+        res = render_raycast(case.mesh, camera=case.camera, tf=case.tf,
+                             max_passes=RAYCAST_MAX_PASSES)
+    else:
+        res = renderer.render(path=path, camera=case.camera, tf=case.tf, model=case.model,
+                              size=(case.camera.viewport[2], case.camera.viewport[3]),
+                              progress=False, **case.render_options)
+    out = {"seconds": time.perf_counter() - t0, "image": res.pixels, "stats": res.stats}
+    out["figures"] = error_figures(res.pixels, ref["reference"])
+    out["check"] = check(case, path, res.pixels, out["figures"])
+    if accounting:
+        kw = None if path == "raycast" else dict(
+            path=path, camera=case.camera, tf=case.tf, model=case.model,
+            size=(case.camera.viewport[2], case.camera.viewport[3]), progress=False,
+            **case.render_options)
+        entries = time_saved(res.stats.get("left_out", []), case.mesh, case.camera, case.tf,
+                             repeats=3, renderer=renderer if kw else None, render_kwargs=kw)
+        out["saved"], out["saved_detail"] = total_saved(entries), describe(entries)
+    return out
+
+
+def _case_convergence_task(name: str, size: int) -> dict:
+    return reference_convergence(get_case(name, size))
+
+
+def _failed_rows(case, paths, error, ref_failed: bool):
+    rows = []
+    for p in (["reference"] if ref_failed else []) + list(paths):
+        rows.append({"case": case.name, "path": p, "nan": "", "inf": "", "max": "", "p99": "",
+                     "rmse": "", "bounded": 0, "metric": "", "bound": "", "ok": 0,
+                     "seconds": "", "left_out": "", "time_saved_s": "", "time_saved": "",
+                     "note": f"FAILED: {error}"})
+    return rows
+
+
 def stability_report(out_dir, *, size: int = 48, names=None, paths=REPORT_PATHS,
-                     accounting: bool = True, log=None, doc=None) -> list[dict]:
+                     accounting: bool = True, log=None, doc=None, scheduler=None,
+                     client=None) -> list[dict]:
     """Run the suite and write ``stability.md``, ``stability.csv`` and the pictures (and, with
     ``doc``, the summary table into that Markdown file's ``stability`` block).
 
+    ``scheduler`` (``none``, ``local[:N]``, ``tcp://host:port``) or an open ``client``: where
+    the tasks run (:mod:`celproj.distributed.scheduler`): one task per case and path, each
+    case's reference one task whose image its paths share, the convergence check one task;
+    the rows are in the suite's order whatever the scheduler. A task that fails gives rows
+    with ``ok = 0`` and the error in ``note``; the others finish.
+
     Returns the table's rows (one per case and path, the reference included), each with
     ``ok``."""
-    from .accounting import describe, time_saved, total_saved
+    import contextlib
+
+    from ..distributed.scheduler import TaskFailure, _guarded, open_client, run_tasks
 
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
+    cases = stability_cases(size, names)
+    paths = list(paths)
     rows, conv = [], {}
-    for case in stability_cases(size, names):
-        t0 = time.perf_counter()
-        res = run_case(case, paths)
-        if accounting:
-            res["saved"] = {}
-            for p in paths:
-                lo = res["stats"][p].get("left_out", [])
-                kw = None if p == "raycast" else dict(
-                    path=p, camera=case.camera, tf=case.tf, model=case.model,
-                    size=(case.camera.viewport[2], case.camera.viewport[3]), progress=False,
-                    **case.render_options)
-                entries = time_saved(lo, case.mesh, case.camera, case.tf, repeats=3,
-                                     renderer=res.get("renderer") if kw else None,
-                                     render_kwargs=kw)
-                res["saved"][p] = total_saved(entries)
-                res.setdefault("saved_detail", {})[p] = describe(entries)
-        case_picture(res, out / f"stability_{case.name}.png")
+    ctx = contextlib.nullcontext(client) if client is not None else open_client(scheduler,
+                                                                                log=log)
+    with ctx as cl:
+        jobs = [(c.name, p) for c in cases for p in paths]
+        if cl is None:
+            refs = dict(zip([c.name for c in cases], run_tasks(
+                None, _case_reference_task, [(c.name, size) for c in cases],
+                labels=[f"{c.name} reference" for c in cases], log=log, what="references")))
+        else:
+            refs = {c.name: cl.submit(_guarded, _case_reference_task, f"{c.name} reference",
+                                      (c.name, size), {}, pure=False, retries=2)
+                    for c in cases}
+        conv_cases = [c.name for c in cases if c.property == "converges"]
+        items = ([(_case_path_task, (n, size, p, refs[n], accounting)) for n, p in jobs]
+                 + [(_case_convergence_task, (n, size)) for n in conv_cases])
+        labels = [f"{n} {p}" for n, p in jobs] + [f"{n} convergence" for n in conv_cases]
+        results = run_tasks(cl, _dispatch, items, labels=labels, log=log, what="renders")
+        if cl is not None:
+            refs = dict(zip(refs, [f.result() for f in refs.values()]))
+    by_job = dict(zip(jobs, results))
+    conv_res = dict(zip(conv_cases, results[len(jobs):]))
+    for case in cases:
+        ref = refs[case.name]
+        if isinstance(ref, TaskFailure):
+            rows += _failed_rows(case, paths, ref.error, True)
+            conv[case.name] = None
+            continue
+        res = {"case": case, "reference": ref["reference"],
+               "reference_stats": ref["reference_stats"],
+               "reference_check": ref["reference_check"], "images": {}, "stats": {},
+               "figures": {}, "checks": {}, "seconds": {"reference": ref["seconds"]},
+               "saved": {}, "saved_detail": {}}
+        bad = {}
+        for p in paths:
+            r = by_job[(case.name, p)]
+            if isinstance(r, TaskFailure):
+                bad[p] = r.error
+                continue
+            res["images"][p], res["stats"][p] = r["image"], r["stats"]
+            res["figures"][p], res["checks"][p] = r["figures"], r["check"]
+            res["seconds"][p] = r["seconds"]
+            if accounting:
+                res["saved"][p], res["saved_detail"][p] = r["saved"], r["saved_detail"]
+        c = conv_res.get(case.name)
+        if isinstance(c, TaskFailure):
+            bad["convergence"] = c.error
+            c = None
+        res["convergence"] = c
+        if res["images"]:
+            case_picture(res, out / f"stability_{case.name}.png")
         rows.append(_row(res, "reference"))
-        rows += [_row(res, p) for p in paths]
+        for p in paths:
+            rows += ([_row(res, p)] if p not in bad else
+                     _failed_rows(case, [p], bad[p], False))
+        if "convergence" in bad:
+            rows += _failed_rows(case, ["convergence"], bad["convergence"], False)
         conv[case.name] = res["convergence"]
-        if log:
-            worst = ", ".join(f"{p} {res['checks'][p]['error']:.2g}" for p in paths)
-            log(f"{case.name}: {worst} ({time.perf_counter() - t0:.1f} s)")
     for r in rows:
         r["ok"] = int(r["ok"]) if r["ok"] != "" else ""
     with open(out / "stability.csv", "w", newline="", encoding="utf-8") as fh:
@@ -610,6 +715,10 @@ def stability_report(out_dir, *, size: int = 48, names=None, paths=REPORT_PATHS,
     for r in rows:
         r["ok"] = bool(r["ok"])
     return rows
+
+
+def _dispatch(fn, args):
+    return fn(*args)
 
 
 def summary_table(rows) -> str:
@@ -630,7 +739,8 @@ def summary_table(rows) -> str:
                 continue
             fig = r["p99"] if metric == "p99" else r["max"]
             cells.append(f"{_g(fig)}{'' if int(r['ok']) else ' NO'}")
-        bad = sum(int(r["nan"]) + int(r["inf"]) for r in rs.values() if r["path"] != "reference")
+        bad = sum(int(r["nan"] or 0) + int(r["inf"] or 0) for r in rs.values()
+                  if r["path"] != "reference")
         allb = all(int(r["bounded"]) for r in rs.values())
         out.append(f"| `{c}` | {metric} | " + " | ".join(cells) + f" | {bad} | "
                    f"{'yes' if allb else 'NO'} |")
@@ -668,6 +778,14 @@ def _write_md(rows, conv, path, size):
     for r in rows:
         if r.get("time_saved"):
             lines.append(f"| {r['case']} | {r['path']} | {r['time_saved']} |")
+    failed = [r for r in rows if str(r.get("note", "")).startswith("FAILED")]
+    if failed:
+        lines += ["", "## Failed tasks", "",
+                  f"{len(failed)} task(s) raised; every other task finished and is above.", "",
+                  "| case | path | error |", "|---|---|---|"]
+        for r in failed:
+            err = str(r["note"])[len("FAILED: "):].replace("|", "\\|").replace("\n", " ")
+            lines.append(f"| {r['case']} | {r['path']} | {err} |")
     lines += ["", "## Reference convergence", "",
               "| case | tol 1e-3 vs 1e-9: max difference | bounds | unconverged | ok |",
               "|---|---|---|---|---|"]

@@ -80,7 +80,7 @@ class FloatCellShader:
         from gpuemu.pipeline.fused import FusedStage
         from gpuemu.pipeline.lanes import LaneCode
 
-        from ..optical import _GL_W, _GL_X, EmissionAbsorption, _ea_one
+        from ...optics.optical import _GL_W, _GL_X, EmissionAbsorption, _ea_one
 
         setup = self.setup
         if setup.segment is not None or self.segment != setup.segment_rgba or \
