@@ -37,7 +37,8 @@ from .metrics import CHANNELS, error_figures
 
 __all__ = ["Setting", "short_sweep", "full_sweep", "run_sweep", "pareto_front", "best_for_targets",
            "write_csv", "read_csv", "plot", "write_report", "error_vs_time", "load_scene",
-           "CSV_COLUMNS", "ERROR_TARGETS", "SERIES"]
+           "CSV_COLUMNS", "TIME_COLUMNS", "ERROR_TARGETS", "SERIES", "failed",
+           "succeeded", "write_outputs"]
 
 #: Series of the plot (one per path; the ray caster's pass counts and time limits separately).
 SERIES = ("geforce3", "radeon8500", "float", "raycast")
@@ -571,6 +572,13 @@ CSV_COLUMNS = (["label", "series", "path", "model", "table_size", "min_texture_s
                + [f"{f}_{c}" for f in ("rmse", "max", "p99") for c in CHANNELS]
                + ["nan", "inf", "pixels", "reference_bound", "reference_seconds",
                   "left_out", "time_saved_s", "time_saved", "error"])
+
+
+#: The measured times of a row (they differ between any two runs; everything else in a row
+#: depends only on the setting, the scene and the code, not on the scheduler or the machine's
+#: load, except ``passes_done`` of a time-limited ray caster row).
+TIME_COLUMNS = (["seconds", "seconds_min", "first_seconds"] + [f"t_{k}" for k in PHASES]
+                + ["reference_seconds", "time_saved_s", "time_saved"])
 
 
 def write_csv(rows, path) -> None:
