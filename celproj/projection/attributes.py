@@ -247,7 +247,9 @@ def build_arrays(mesh: TetMesh, scalar_range=None, recentre="auto") -> CellProje
         np.repeat(np.arange(n, dtype=np.int64), VERTICES_PER_CELL),
         conn.normals,
         (lo, hi),
-        float(scale.max()) if n else 0.0,
+        # the mesh's longest edge (the same number for a TetMesh; a sort-last brick answers
+        # with the whole mesh's, so its table's length axis is the whole mesh's)
+        mesh.max_edge_length() if n else 0.0,
         origin,
     )
 
