@@ -139,6 +139,14 @@ def _add_render_arguments(r: argparse.ArgumentParser) -> None:
     r.add_argument("--json", action="store_true",
                    help="print one JSON object with settings, camera, counts and times")
     r.add_argument("--no-progress", action="store_true", help="no progress bar")
+    r.add_argument("--bricks", type=int, default=None, metavar="K",
+                   help="sort-last: partition the mesh into K k-d bricks (crossing cells "
+                        "clipped), render each, composite in visibility order "
+                        "(docs/distributed.md)")
+    r.add_argument("--scheduler", default="none", metavar="none|local[:N]|tcp://HOST:PORT",
+                   help="where the bricks render (with --bricks): none (this process), "
+                        "local[:N] (a Dask LocalCluster of N workers), or a Dask scheduler's "
+                        "address; needs pip install 'gpuemu[distributed]'")
     add_raycast_arguments(r)
 
 
@@ -273,6 +281,8 @@ def _render_and_save(args, warn):
         except (OSError, ValueError) as exc:
             raise _ArgError(f"--camera {args.camera}: {_one_line(exc)}") from None
     options = _render_options(args)
+    if args.bricks is not None or args.scheduler not in (None, "none"):
+        return _render_sort_last(args, view, iso, lights, camera, options)
     r = Renderer(args.mesh, args.scalar, args.q)
     if iso:
         lo, hi = r.mesh.scalar_range
@@ -292,6 +302,32 @@ def _render_and_save(args, warn):
     return res
 
 
+def _render_sort_last(args, view, iso, lights, camera, options):
+    """``--bricks K`` (and ``--scheduler``): the k-d bricks rendered (on the cluster) and
+    composited (celproj.distributed.sortlast, docs/distributed.md)."""
+    from ..distributed.scheduler import open_client, parse_scheduler
+    from ..distributed.sortlast import SortLastScene
+    from ..mesh.load import load_mesh
+
+    if args.path not in ("geforce3", "radeon8500", "float"):
+        raise _ArgError(f"--bricks: sort-last rendering composites the emulated paths "
+                        f"(geforce3, radeon8500, float), not {args.path!r}")
+    bricks = args.bricks if args.bricks is not None else 1
+    spec = parse_scheduler(args.scheduler)
+    mesh = load_mesh(args.mesh, args.scalar, args.q)
+    with open_client(spec) as cl:
+        scene = SortLastScene(mesh, bricks, client=cl)
+        res = scene.render(size=args.size or None, path=args.path, model=args.model,
+                           tf=args.tf, iso=iso, lights=lights, view=view, zoom=args.zoom,
+                           camera=camera, table_size=args.table_size, edge_fix=args.edge_fix,
+                           force=tuple(args.force or ()), recentre=args.recentre,
+                           model_options=options, engine=args.engine)
+    res.stats["settings"]["output"] = args.output
+    res.stats["settings"]["scheduler"] = str(spec)
+    res.save(args.output)
+    return res
+
+
 def _summary(output: str, stats: dict) -> str:
     """The one-line report of a render; the counts each path has (the reference ray caster
     has pixels, not faces and fragments)."""
@@ -299,6 +335,10 @@ def _summary(output: str, stats: dict) -> str:
     names = (("cells", "cells"), ("front_faces", "front faces"), ("fragments", "fragments"),
              ("pixels", "pixels"))
     counts = ", ".join(f"{c[k]} {label}" for k, label in names if k in c)
+    if "sort_last" in stats:
+        sl = stats["sort_last"]
+        counts += (f", {sl['bricks']} bricks ({sl['cells_cut']} cells clipped, composited "
+                   f"'{sl['operator']}')")
     return (f"celproj: wrote {output} ({s['size']}, {s['path']}, {s['model']}): {counts} "
             f"in {t['total']:.2f} s")
 

@@ -26,9 +26,9 @@ an unclipped cell gets the same vertex arrays, bit for bit, in its brick as in t
 **Compositing** (:func:`composite`): premultiplied RGBA float32 images, combined by the model's
 blending: ``over`` (emission-absorption: ``front + (1 - front.a) * back``, front-to-back in
 the k-d order for the camera: at each node the child on the viewer's side of the plane is in
-front), and the commutative ones with their own operators: ``add`` (emission, depth cue),
-``multiply`` (absorption: every channel is the product of ``1 - alpha``, cleared to white),
-``max`` (MIP), and ``first`` (the opaque isosurfaces: the front-most brick with coverage,
+front), and the commutative ones with their own operators: ``add`` (emission, depth cue;
+clamped to 1 as the framebuffer clamps each blend), ``multiply`` (absorption: every channel
+is the product of ``1 - alpha``, cleared to white), ``max`` (MIP), and ``first`` (the opaque isosurfaces: the front-most brick with coverage,
 which is where the depth test would have put the nearest surface). The images combine as a
 tree reduction following the k-d tree (on a cluster each composite is a task next to its
 inputs); only the final image comes back.
@@ -288,7 +288,10 @@ def composite(front, back, op: str) -> np.ndarray:
     if op == "over":
         return f + (np.float32(1.0) - f[..., 3:4]) * b
     if op == "add":
-        return f + b
+        # the framebuffer clamps every blend's result to [0, 1] (RGBA8, and the float path's
+        # float32 buffer as well); with non-negative terms the clamps of the running sums
+        # come to one clamp of the total
+        return np.minimum(f + b, np.float32(1.0))
     if op == "multiply":
         return f * b
     if op == "max":
@@ -445,7 +448,15 @@ class SortLastScene:
             brick_seconds = [o[1] for o in cl.gather(outs)]
             t_comp = float("nan")
         total = time.perf_counter() - t_start
-        stats = {"path": path, "model": model,
+        w, h = cam.viewport[2] + cam.viewport[0], cam.viewport[3] + cam.viewport[1]
+        stats = {"settings": {"size": f"{w}x{h}", "path": path, "model": model,
+                              "bricks": len(self.brick_meshes),
+                              "scheduler": "none" if self.client is None else
+                              str(getattr(self.client, "scheduler", None) and
+                                  self.client.scheduler.address)},
+                 "counts": {"cells": int(self.mesh.n_cells),
+                            "brick_cells": int(sum(b.n_cells for b in self.brick_meshes)),
+                            "pixels": int(w * h)},
                  "sort_last": {"bricks": len(self.brick_meshes),
                                "cells": [b.n_cells for b in self.brick_meshes],
                                "cells_cut": self.info["cells_cut"], "operator": op,
@@ -454,7 +465,7 @@ class SortLastScene:
                                "partition_seconds": self.info["seconds"],
                                "scatter_seconds": self.info.get("scatter_seconds", 0.0)},
                  "times": {"total": total}}
-        fmt = "rgba32f" if path == "float" else "rgba8"
+        fmt = "float32" if path == "float" else "rgba8"
         return RenderResult(np.ascontiguousarray(img, np.float32), stats, cam, fmt)
 
 
