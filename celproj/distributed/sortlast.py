@@ -55,6 +55,10 @@ __all__ = ["BrickMesh", "KdNode", "kd_partition", "clip_by_plane", "composite",
            "composite_operator", "visibility_order", "SortLastScene", "render_sort_last",
            "OPERATORS"]
 
+#: Vertices within this fraction of the mesh's extent along the plane's axis are taken to lie
+#: on a splitting plane (:func:`clip_by_plane`).
+SNAP = 1e-12
+
 #: The compositing operators by the model's blend state.
 OPERATORS = ("over", "add", "multiply", "max", "first")
 
@@ -169,6 +173,16 @@ def clip_by_plane(points, cells, fields: dict, axis: int, value: float):
     points = np.asarray(points, np.float64)
     cells = np.asarray(cells, np.int64)
     d_all = points[:, axis] - float(value)
+    # A vertex within rounding of the plane is on it (moved onto it, by at most SNAP of the
+    # extent): a point an earlier plane made where a mesh edge crosses two planes' common
+    # line would otherwise be cut again a few ulps away, leaving slivers of no volume.
+    if points.shape[0]:
+        tol = SNAP * float(np.ptp(points[:, axis]) or 1.0)
+        near = (d_all != 0) & (np.abs(d_all) <= tol)
+        if np.any(near):
+            points = points.copy()
+            points[near, axis] = float(value)
+            d_all = points[:, axis] - float(value)
     dc = d_all[cells]
     low_whole = np.all(dc <= 0, axis=1)
     high_whole = ~low_whole & np.all(dc >= 0, axis=1)
