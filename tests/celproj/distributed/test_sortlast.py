@@ -149,13 +149,20 @@ def _pair(mesh, k, path, model, split="cells", **kw):
     return single.pixels.astype(np.float64), res.pixels.astype(np.float64), res, scene
 
 
-# Bounds (docs/distributed.md). No cell cut (box(4) at its middle vertex layer): the float
-# path differs only by the float32 rounding of the reassociated over (measured 1.8e-7);
-# MAX and the opaque "first" are exact. Cells cut: the integral over a cell's two pieces
-# equals the cell's (linear field), p99 within 1e-3 (measured 5.9e-4 ea, 8.6e-4
-# absorption); single pixels on the pieces' new edges carry the slides' edge artifact
-# (measured up to 0.027, MIP), bound 0.05. RGBA8 paths: each brick rounds on its own:
-# p99 within 3/255, max 5/255 (measured 2/255 and 4/255).
+# Bounds (docs/distributed.md), measured at 24x24 on box(3, linear) K = 2, 4, box(4) K = 2,
+# notched_box(4) K = 3 and the single tetrahedron K = 8 ("middle", five empty bricks):
+# * no cell cut (box(4) at its middle vertex layer), float path: only the float32 rounding of
+#   the reassociated blend (measured 1.8e-7 over, 1.2e-7 add, 7.5e-9 multiply; MAX and the
+#   opaque "first" exact), bound 5e-7 (4 ulp of 1);
+# * cells cut, float path: a cell's two pieces integrate to the cell's segment (linear
+#   field) with their own float32 exit points: p99 <= 4.6e-4, max <= 2.5e-3 measured, bounds
+#   1e-3 and 5e-3;
+# * RGBA8 paths: each brick rounds to k/255 on its own: p99 <= 2/255, max <= 5/255 measured,
+#   bounds 3/255 and 6/255.
+FLOAT_CUT = (1e-3, 5e-3)
+RGBA8 = (3 * U8 + 1e-6, 6 * U8 + 1e-6)
+
+
 @pytest.mark.parametrize("model,bound", [("ea", 5e-7), ("absorption", 5e-7), ("emission", 5e-7),
                                          ("mip", 0.0), ("iso", 0.0)])
 def test_uncut_bricks_float_path(model, bound):
@@ -176,7 +183,7 @@ def test_cut_bricks_float_path_linear_field(model):
     a, b, res, scene = _pair(m, 4, "float", model)
     assert scene.info["cells_cut"] > 0
     d = np.abs(a - b)
-    assert np.quantile(d, 0.99) <= 1e-3 and d.max() <= 0.05
+    assert np.quantile(d, 0.99) <= FLOAT_CUT[0] and d.max() <= FLOAT_CUT[1]
 
 
 def test_cut_bricks_against_the_reference():
@@ -198,7 +205,8 @@ def test_constant_field():
     a, b, _res, scene = _pair(m, 3, "float", "ea", tf=tf)
     assert scene.info["cells_cut"] > 0
     d = np.abs(a - b)
-    assert a[..., 3].max() > 0.05 and np.quantile(d, 0.99) <= 1e-3 and d.max() <= 0.05
+    assert a[..., 3].max() > 0.05
+    assert np.quantile(d, 0.99) <= FLOAT_CUT[0] and d.max() <= FLOAT_CUT[1]
 
 
 @pytest.mark.parametrize("path", ["geforce3", "radeon8500"])
@@ -206,29 +214,40 @@ def test_hardware_paths_rgba8(path):
     m = box(3, field="linear")
     a, b, res, _scene = _pair(m, 4, path, "ea")
     d = np.abs(a - b)
-    assert np.quantile(d, 0.99) <= 3 * U8 + 1e-6 and d.max() <= 5 * U8 + 1e-6
+    assert np.quantile(d, 0.99) <= RGBA8[0] and d.max() <= RGBA8[1]
     assert res.color_format == "rgba8"
 
 
 def test_nonconvex_mesh():
     m = notched_box(4)
-    for path, p99, mx in (("float", 1e-3, 0.05), ("geforce3", 3 * U8 + 1e-6, 5 * U8 + 1e-6)):
-        a, b, _res, scene = _pair(m, 3, path, "ea")
-        assert scene.info["cells_cut"] > 0
-        d = np.abs(a - b)
-        assert np.quantile(d, 0.99) <= p99 and d.max() <= mx, path
+    for path, (p99, mx) in (("float", FLOAT_CUT), ("geforce3", RGBA8)):
+        for model in ("ea", "emission"):
+            a, b, _res, scene = _pair(m, 3, path, model)
+            assert scene.info["cells_cut"] > 0
+            d = np.abs(a - b)
+            assert np.quantile(d, 0.99) <= p99 and d.max() <= mx, (path, model)
+    # opaque isosurfaces: the front-most brick with coverage; the float path agrees to
+    # float32 rounding, the RGBA8 paths' alpha-tested table flips single pixels on the
+    # pieces' new edges (measured 4 of 576)
+    iso = (float(np.mean(m.scalar_range)),)
+    a, b, res, _scene = _pair(m, 3, "float", "iso", iso=iso)
+    assert res.stats["sort_last"]["operator"] == "first" and np.abs(a - b).max() <= 1e-6
+    a, b, _res, _scene = _pair(m, 3, "geforce3", "iso", iso=iso)
+    assert np.mean(np.abs(a - b).max(axis=2) > U8) <= 0.02
 
 
 def test_empty_bricks():
     m = single_tetrahedron()
-    for model, p99, mx in (("ea", 1e-3, 0.05), ("absorption", 1e-3, 0.05)):
+    for model in ("ea", "absorption", "mip"):
+        p99, mx = FLOAT_CUT
         a, b, res, scene = _pair(m, 8, "float", model, split="middle")
         assert 0 in scene.info["cells"]                      # the corner x+y+z > 1 is empty
         assert res.stats["sort_last"]["cells"].count(0) >= 3
         d = np.abs(a - b)
         assert np.quantile(d, 0.99) <= p99 and d.max() <= mx, model
-    # absorption clears to white: an empty brick multiplies by 1, nothing darkens
-    assert b.max() == pytest.approx(1.0)
+        if model == "absorption":
+            # cleared to white: an empty brick multiplies by 1, nothing darkens
+            assert b.max() == pytest.approx(1.0)
 
 
 def test_sort_last_refuses_what_it_cannot_composite():
