@@ -38,6 +38,7 @@ def bench(cells: int = 100_000, size: int = 256, workers=(1, 2, 4), out=sys.stdo
     os.environ.setdefault("NUMBA_NUM_THREADS", "1")
     import dask.distributed as dd
 
+    from celproj.distributed.scheduler import local_cluster
     from celproj.distributed.sortlast import SortLastScene
     from celproj.mesh.generators import box
     from celproj.projection.renderer import Renderer
@@ -63,8 +64,7 @@ def bench(cells: int = 100_000, size: int = 256, workers=(1, 2, 4), out=sys.stdo
           file=out, flush=True)
     rows = []
     for w in workers:
-        cluster = dd.LocalCluster(n_workers=w, threads_per_worker=1, processes=True,
-                                  dashboard_address=None, silence_logs=40)
+        cluster = local_cluster(w)
         client = dd.Client(cluster)
         try:
             t0 = time.perf_counter()

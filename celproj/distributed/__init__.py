@@ -10,8 +10,8 @@ scheduler other than ``none`` is asked for.
 """
 from __future__ import annotations
 
-from .scheduler import (INSTALL_HINT, SchedulerSpec, TaskFailure, open_client, parse_scheduler,
-                        require_dask, run_tasks)
+from .scheduler import (INSTALL_HINT, SchedulerSpec, TaskFailure, local_cluster, open_client,
+                        parse_scheduler, require_dask, run_tasks, worker_environ)
 
-__all__ = ["INSTALL_HINT", "SchedulerSpec", "TaskFailure", "open_client", "parse_scheduler",
-           "require_dask", "run_tasks"]
+__all__ = ["INSTALL_HINT", "SchedulerSpec", "TaskFailure", "local_cluster", "open_client",
+           "parse_scheduler", "require_dask", "run_tasks", "worker_environ"]

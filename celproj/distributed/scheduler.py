@@ -36,7 +36,7 @@ from dataclasses import dataclass
 from ..errors import DistributedError
 
 __all__ = ["SchedulerSpec", "parse_scheduler", "require_dask", "open_client", "run_tasks",
-           "TaskFailure", "INSTALL_HINT"]
+           "TaskFailure", "INSTALL_HINT", "local_cluster", "worker_environ"]
 
 INSTALL_HINT = "pip install 'gpuemu[distributed]'"
 
@@ -115,10 +115,7 @@ def open_client(spec, *, log=None):
             client.close()
         return
     n = spec.workers if spec.workers is not None else (os.cpu_count() or 1)
-    # One thread per worker: the renders use their own thread pools (gpuemu.runtime.lanes);
-    # processes, so workers do not share the GIL. No dashboard (no port to bind, no bokeh).
-    cluster = dd.LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                              dashboard_address=None, silence_logs=40)
+    cluster = local_cluster(n)
     client = dd.Client(cluster)
     if log:
         log(f"scheduler: LocalCluster of {n} worker process(es) at {cluster.scheduler_address}")
@@ -127,6 +124,35 @@ def open_client(spec, *, log=None):
     finally:
         client.close()
         cluster.close()
+
+
+def worker_environ() -> dict:
+    """The environment Dask's nanny sets before it starts a worker process
+    (``distributed.nanny.pre-spawn-environ``) without ``MALLOC_TRIM_THRESHOLD_``: set at all,
+    it turns off glibc's dynamic mmap threshold, so every large NumPy temporary of a render is
+    a fresh mmap whose pages fault in zeroed; measured here a render of a 40,000-cell box at
+    256x256 took 1.24-1.54 s with Dask's 65536 against 0.73-0.90 s without (one thread, same
+    process, interleaved). The thread caps (OMP, MKL, OpenBLAS = 1) stay."""
+    require_dask()
+    import dask
+
+    env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", default={}) or {})
+    env.pop("MALLOC_TRIM_THRESHOLD_", None)
+    return env
+
+
+def local_cluster(n: int, **kw):
+    """A ``dask.distributed.LocalCluster`` of ``n`` worker processes, one thread each (the
+    renders use their own thread pools, ``gpuemu.runtime.lanes``; processes, so workers do not
+    share the GIL), no dashboard, and :func:`worker_environ` for the workers."""
+    dd = require_dask()
+    import dask
+
+    opts = dict(n_workers=int(n), threads_per_worker=1, processes=True,
+                dashboard_address=None, silence_logs=40)
+    opts.update(kw)
+    with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
+        return dd.LocalCluster(**opts)
 
 
 @dataclass(frozen=True)

@@ -12,8 +12,9 @@ def client():
     # tests need not wait for three restarts. The scheduler of a LocalCluster runs here and
     # reads the value when it starts.
     with dask.config.set({"distributed.scheduler.allowed-failures": 1}):
-        cluster = dd.LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
-                                  dashboard_address=None, silence_logs=50)
+        from celproj.distributed.scheduler import local_cluster
+
+        cluster = local_cluster(2, silence_logs=50)
         cl = dd.Client(cluster)
         try:
             yield cl

@@ -121,3 +121,15 @@ def test_a_task_that_keeps_killing_workers_is_reported(client):
     res = sch.run_tasks(client, _kill_always, [(1,)], labels=["doomed"], retries=0)
     assert isinstance(res[0], sch.TaskFailure) and "KilledWorker" in res[0].error
     assert sch.run_tasks(client, _div, [(1, 4)]) == [0.25]     # the cluster works on
+
+
+def _env(name):
+    return os.environ.get(name)
+
+
+def test_workers_keep_the_dynamic_mmap_threshold(client):
+    # Dask's nanny would set MALLOC_TRIM_THRESHOLD_ (renders measured 1.7x slower with it);
+    # local_cluster leaves it out and keeps the thread caps
+    assert "MALLOC_TRIM_THRESHOLD_" not in sch.worker_environ()
+    assert set(client.run(_env, "MALLOC_TRIM_THRESHOLD_").values()) == {None}
+    assert set(client.run(_env, "OMP_NUM_THREADS").values()) == {"1"}
