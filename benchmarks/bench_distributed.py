@@ -11,7 +11,9 @@ LocalClusters of 1, 2 and 4 workers (one thread each, ``GPUEMU_THREADS=1`` every
 the baseline and every worker draw with one thread). Per cluster it reports the partition and
 scatter (once per mesh), the wall time of a warm frame (median of ``REPEATS``; the first frame
 on a cluster compiles or loads the kernels on each worker), the slowest and the summed brick
-render, the bytes of brick images the composite moves (``K * W * H * 16``), and the speed-up
+render (and the same bricks rendered one after the other in this process: the work each
+worker gets, free of the contention of workers for this machine's cores), the bytes of brick
+images the composite moves (``K * W * H * 16``), and the speed-up
 against the baseline. Then the cost model fitted to these numbers
 (docs/distributed.md) predicts a 10M-tetrahedron box.
 """
@@ -79,6 +81,11 @@ def bench(cells: int = 100_000, size: int = 256, workers=(1, 2, 4), out=sys.stdo
                 res = scene.render(**kw)
                 walls.append(time.perf_counter() - t0)
                 bricks.append(res.stats["sort_last"]["brick_seconds"])
+            # the same bricks rendered one after the other in this process (no contention
+            # between workers for the cores): the work the partition hands each worker
+            alone = SortLastScene(mesh, w)
+            alone.render(**kw)
+            seq = [alone.render(**kw).stats["sort_last"]["brick_seconds"] for _ in range(2)]
             d = np.abs(res.pixels.astype(np.float64) - ref.pixels)
             slb = res.stats["sort_last"]
             wall = _median(walls)
@@ -90,6 +97,8 @@ def bench(cells: int = 100_000, size: int = 256, workers=(1, 2, 4), out=sys.stdo
                    "frame_s": round(wall, 3),
                    "max_brick_s": round(_median([max(b) for b in bricks]), 3),
                    "sum_brick_s": round(_median([sum(b) for b in bricks]), 3),
+                   "alone_max_brick_s": round(_median([max(b) for b in seq]), 3),
+                   "alone_sum_brick_s": round(_median([sum(b) for b in seq]), 3),
                    "image_bytes": int(w * size * size * 16),
                    "speedup": round(baseline / wall, 2),
                    "max_diff": float(d.max()), "p99_diff": float(np.quantile(d, 0.99))}
