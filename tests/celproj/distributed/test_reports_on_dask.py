@@ -84,3 +84,18 @@ def test_stability_same_bytes_with_and_without_a_cluster(client, tmp_path):
         return [{k: v for k, v in r.items() if k != "seconds"} for r in rows]
     assert no_times(tmp_path / "a" / "stability.csv") == no_times(tmp_path / "b" /
                                                                   "stability.csv")
+
+
+def test_stability_failed_task_is_reported(tmp_path):
+    # an unknown path raises in its task: that row says so, the rest of the case finishes
+    msgs = []
+    rows = st.stability_report(tmp_path, size=16, names=["equal_scalars"],
+                               paths=("float", "nope"), accounting=False, log=msgs.append)
+    by = {r["path"]: r for r in rows}
+    assert by["float"]["ok"] and by["reference"]["ok"]
+    assert not by["nope"]["ok"] and by["nope"]["note"].startswith("FAILED: RenderError")
+    assert "unknown path 'nope'" in by["nope"]["note"]
+    md = (tmp_path / "stability.md").read_text()
+    assert "## Failed tasks" in md and "| equal_scalars | nope | RenderError" in md
+    assert (tmp_path / "stability_equal_scalars.png").stat().st_size > 100
+    assert any(m.startswith("[2/2] renders") or m.startswith("[1/2] renders") for m in msgs)
