@@ -2,4 +2,7 @@ import sys
 
 from .cli import main
 
-sys.exit(main())
+# Guarded: Dask's worker processes (--scheduler local) start by spawning, which imports the
+# main module of ``python -m celproj`` again under another name.
+if __name__ == "__main__":
+    sys.exit(main())
