@@ -34,5 +34,5 @@ def test_render_bricks_and_stability_on_a_local_cluster(tmp_path):
     r = _run(["report", "stability", "-o", "st", "--case", "equal_scalars", "--size", "16",
               "--scheduler", "local:2"], tmp_path)
     assert r.returncode == 0, r.stderr
-    assert "LocalCluster of 2 worker" in r.stderr and "[5/5] renders" in r.stderr
+    assert "LocalCluster of 2 worker" in r.stderr and "[4/4] renders" in r.stderr   # 4 paths, no convergence check
     assert (tmp_path / "st" / "stability.md").stat().st_size > 100
