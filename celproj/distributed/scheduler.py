@@ -144,12 +144,15 @@ def worker_environ() -> dict:
 def local_cluster(n: int, **kw):
     """A ``dask.distributed.LocalCluster`` of ``n`` worker processes, one thread each (the
     renders use their own thread pools, ``gpuemu.runtime.lanes``; processes, so workers do not
-    share the GIL), no dashboard, and :func:`worker_environ` for the workers."""
+    share the GIL), its HTTP server on a free port, and :func:`worker_environ` for the
+    workers."""
     dd = require_dask()
     import dask
 
+    # The scheduler's HTTP server (dashboard, metrics) on a free port: two clusters on one
+    # machine (two commands, or pytest -n) must not fight over 8787.
     opts = dict(n_workers=int(n), threads_per_worker=1, processes=True,
-                dashboard_address=None, silence_logs=40)
+                dashboard_address=":0", silence_logs=40)
     opts.update(kw)
     with dask.config.set({"distributed.nanny.pre-spawn-environ": worker_environ()}):
         return dd.LocalCluster(**opts)
