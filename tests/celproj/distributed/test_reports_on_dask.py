@@ -99,3 +99,33 @@ def test_stability_failed_task_is_reported(tmp_path):
     assert "## Failed tasks" in md and "| equal_scalars | nope | RenderError" in md
     assert (tmp_path / "stability_equal_scalars.png").stat().st_size > 100
     assert any(m.startswith("[2/2] renders") or m.startswith("[1/2] renders") for m in msgs)
+
+
+def test_worker_killed_during_a_sweep(client):
+    # SIGKILL one worker as soon as the first setting is done: the tasks it was running are
+    # resubmitted (or, had they kept killing workers, reported); no row is lost, and every row
+    # that finished has the figures of the one-process sweep
+    import os
+    import signal
+
+    sweep = SWEEP[:3] + [evt.Setting("float", size=8), evt.Setting("geforce3", 8, 8,
+                                                                   "hardware", 8)]
+    alone = evt.run_sweep("box:2", sweep, repeats=1, accounting=False)
+    pids = client.run(os.getpid)
+    killed = []
+
+    def log(msg):
+        if msg.startswith("[1/") and not killed:
+            pid = sorted(pids.values())[0]
+            os.kill(pid, signal.SIGKILL)
+            killed.append(pid)
+    rows = evt.run_sweep("box:2", sweep, repeats=1, accounting=False, client=client, log=log)
+    assert killed
+    assert [r["label"] for r in rows] == [s.label() for s in sweep]
+    for a, b in zip(alone, rows):
+        if b.get("error"):
+            assert "KilledWorker" in b["error"], b["error"]
+            continue
+        for k in ("rmse", "max", "p99", "rmse_a", "fragments"):
+            assert a[k] == b[k], (a["label"], k)
+    client.wait_for_workers(2, timeout=60)                   # the nanny restarted it
