@@ -131,8 +131,8 @@ def worker_environ() -> dict:
     (``distributed.nanny.pre-spawn-environ``) without ``MALLOC_TRIM_THRESHOLD_``: set at all,
     it turns off glibc's dynamic mmap threshold, so every large NumPy temporary of a render is
     a fresh mmap whose pages fault in zeroed; measured here a render of a 40,000-cell box at
-    256x256 took 1.24-1.54 s with Dask's 65536 against 0.73-0.90 s without (one thread, same
-    process, interleaved). The thread caps (OMP, MKL, OpenBLAS = 1) stay."""
+    256x256 took 1.24-1.54 s with Dask's 65536 against 0.73-0.90 s without (one thread, three
+    warm renders each, two runs of one script). The thread caps (OMP, MKL, OpenBLAS = 1) stay."""
     require_dask()
     import dask
 
