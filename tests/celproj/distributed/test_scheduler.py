@@ -133,3 +133,16 @@ def test_workers_keep_the_dynamic_mmap_threshold(client):
     assert "MALLOC_TRIM_THRESHOLD_" not in sch.worker_environ()
     assert set(client.run(_env, "MALLOC_TRIM_THRESHOLD_").values()) == {None}
     assert set(client.run(_env, "OMP_NUM_THREADS").values()) == {"1"}
+
+
+def _cache_root():
+    from gpuemu.runtime import cache_dir
+    return cache_dir()
+
+
+def test_workers_share_this_process_kernel_cache(client):
+    # the workers of a LocalCluster inherit the environment: the same (locked, atomic) disk
+    # cache as this process, so they load what it compiled instead of compiling again
+    from gpuemu.runtime import cache_dir
+
+    assert set(client.run(_cache_root).values()) == {cache_dir()}
