@@ -182,7 +182,7 @@ def _guarded(fn, label, args, kwargs):
 
 
 def run_tasks(client, fn, items, *, labels=None, kwargs=None, log=None, retries: int = 2,
-              what: str = "tasks"):
+              what: str = "tasks", describe=None):
     """Run ``fn(*item, **kwargs)`` for every item; results in the items' order.
 
     Parameters
@@ -199,6 +199,8 @@ def run_tasks(client, fn, items, *, labels=None, kwargs=None, log=None, retries:
         Keyword arguments common to every task.
     log : callable(str), optional
         Progress: ``"[done/total] label"`` as each task finishes.
+    describe : callable(result) -> str, optional
+        Appended to a finished task's progress line.
     retries : int
         Resubmissions of a task whose worker died (``KilledWorker`` after the scheduler's
         ``allowed-failures``) or that raised an error Dask saw (our tasks catch their own).
@@ -217,7 +219,7 @@ def run_tasks(client, fn, items, *, labels=None, kwargs=None, log=None, retries:
         for i, (it, lab) in enumerate(zip(items, labels)):
             out[i] = _guarded(fn, lab, it, kwargs)
             if log:
-                log(f"[{i + 1}/{total}] {what}: {lab}" + _fail_note(out[i]))
+                log(f"[{i + 1}/{total}] {what}: {lab}" + _note(out[i], describe))
         return out
     dd = require_dask()
     futures = [client.submit(_guarded, fn, lab, it, kwargs, pure=False, retries=retries,
@@ -233,9 +235,16 @@ def run_tasks(client, fn, items, *, labels=None, kwargs=None, log=None, retries:
             out[i] = TaskFailure(labels[i], f"{type(exc).__name__}: {exc}")
         done += 1
         if log:
-            log(f"[{done}/{total}] {what}: {labels[i]}" + _fail_note(out[i]))
+            log(f"[{done}/{total}] {what}: {labels[i]}" + _note(out[i], describe))
     return out
 
 
-def _fail_note(res) -> str:
-    return f" FAILED ({res.error})" if isinstance(res, TaskFailure) else ""
+def _note(res, describe=None) -> str:
+    if isinstance(res, TaskFailure):
+        return f" FAILED ({res.error})"
+    if describe is None:
+        return ""
+    try:
+        return describe(res)
+    except Exception:  # noqa: BLE001 - a progress line never fails the batch
+        return ""

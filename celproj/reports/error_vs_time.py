@@ -502,7 +502,8 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
             refs = dict(zip(ref_keys, run_tasks(
                 None, _reference_task, [(scene, size, model) for size, model in ref_keys],
                 labels=[f"reference {model} {size}x{size}" for size, model in ref_keys],
-                log=log, what="references")))
+                log=log, what="references",
+                describe=lambda r: f": {r[2]:.2f} s, error bound {r[1]:.2g}")))
             shared_scene = scene
         else:
             from ..distributed.scheduler import _guarded
@@ -515,7 +516,7 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
         # The two kinds of task share the argument list; one function per kind.
         results = run_tasks(cl, _job_task, [(kind,) + it for (kind, _g), it in zip(jobs, items)],
                             labels=[job_label(k, g) for k, g in jobs], log=log,
-                            what="settings")
+                            what="settings", describe=_progress_note)
     by_setting = {}
     for (kind, group), res in zip(jobs, results):
         if isinstance(res, TaskFailure):
@@ -529,6 +530,10 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
         if bad:
             log(f"{len(bad)} of {len(settings)} settings failed; listed in the report")
     return [by_setting[s] for s in settings]
+
+
+def _progress_note(rows) -> str:
+    return ": " + ", ".join(f"{r['seconds']:.3f} s, RMSE {r['rmse']:.3g}" for r in rows)
 
 
 def _job_task(kind, scene, group, ref, repeats, accounting):

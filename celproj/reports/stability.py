@@ -660,7 +660,8 @@ def stability_report(out_dir, *, size: int = 48, names=None, paths=REPORT_PATHS,
         items = ([(_case_path_task, (n, size, p, refs[n], accounting)) for n, p in jobs]
                  + [(_case_convergence_task, (n, size)) for n in conv_cases])
         labels = [f"{n} {p}" for n, p in jobs] + [f"{n} convergence" for n in conv_cases]
-        results = run_tasks(cl, _dispatch, items, labels=labels, log=log, what="renders")
+        results = run_tasks(cl, _dispatch, items, labels=labels, log=log, what="renders",
+                            describe=_progress_note)
         if cl is not None:
             refs = dict(zip(refs, [f.result() for f in refs.values()]))
     by_job = dict(zip(jobs, results))
@@ -715,6 +716,14 @@ def stability_report(out_dir, *, size: int = 48, names=None, paths=REPORT_PATHS,
     for r in rows:
         r["ok"] = bool(r["ok"])
     return rows
+
+
+def _progress_note(r) -> str:
+    if "check" in r:
+        c = r["check"]
+        return (f": {c['metric']} {c['error']:.2g} (bound {c['bound']:.2g})"
+                f"{'' if c['ok'] else ' OUTSIDE'}, {r['seconds']:.2f} s")
+    return f": reference converges {'yes' if r.get('ok') else 'NO'}"
 
 
 def _dispatch(fn, args):

@@ -90,6 +90,10 @@ def test_in_process_order_failures_and_progress():
     assert "ZeroDivisionError" in res[1].detail
     assert msgs[0] == "[1/3] tasks: a" and msgs[1].startswith("[2/3] tasks: b FAILED (Zero")
     assert msgs[2] == "[3/3] tasks: c"
+    msgs = []
+    sch.run_tasks(None, _div, [(1, 2)], labels=["a"], log=msgs.append, what="divisions",
+                  describe=lambda r: f" = {r}")
+    assert msgs == ["[1/1] divisions: a = 0.5"]
 
 
 def test_cluster_order_failures_and_progress(client):
