@@ -112,22 +112,22 @@ class KdNode:
 
 # Dompierre et al.: the prism (V1 V2 V3 / V4 V5 V6, edges Vi - Vi+3) turned so its lowest
 # vertex id is first; each row is the permutation that puts vertex i first.
-_PRISM_TURNS = np.array([[0, 1, 2, 3, 4, 5], [1, 2, 0, 4, 5, 3], [2, 0, 1, 5, 3, 4],
-                         [3, 5, 4, 0, 2, 1], [4, 3, 5, 1, 0, 2], [5, 4, 3, 2, 1, 0]])
+_PRISM_TURNS = ((0, 1, 2, 3, 4, 5), (1, 2, 0, 4, 5, 3), (2, 0, 1, 5, 3, 4),
+                (3, 5, 4, 0, 2, 1), (4, 3, 5, 1, 0, 2), (5, 4, 3, 2, 1, 0))
 
 
 def _split_prism(v) -> list:
     """Three tetrahedra of the prism ``v`` (6 vertex ids), every quadrilateral face split by
     the diagonal through its lowest id; tetrahedra with a repeated id (a collapsed vertical
     edge) are left out (they have no volume)."""
-    v = np.asarray(v)
+    v = [int(x) for x in v]
     # lowest id first (the first of equal ones; equal ids only come from a collapsed edge)
-    r = v[_PRISM_TURNS[int(np.argmin(v))]]
+    r = [v[j] for j in _PRISM_TURNS[v.index(min(v))]]
     if min(r[1], r[5]) < min(r[2], r[4]):
-        tets = [(r[0], r[1], r[2], r[5]), (r[0], r[1], r[5], r[4]), (r[0], r[4], r[5], r[3])]
+        tets = ((r[0], r[1], r[2], r[5]), (r[0], r[1], r[5], r[4]), (r[0], r[4], r[5], r[3]))
     else:
-        tets = [(r[0], r[1], r[2], r[4]), (r[0], r[4], r[2], r[5]), (r[0], r[4], r[5], r[3])]
-    return [t for t in tets if len(set(int(x) for x in t)) == 4]
+        tets = ((r[0], r[1], r[2], r[4]), (r[0], r[4], r[2], r[5]), (r[0], r[4], r[5], r[3]))
+    return [t for t in tets if len(set(t)) == 4]
 
 
 def _side_pieces(cell, d, edge_id) -> list:
@@ -189,31 +189,35 @@ def clip_by_plane(points, cells, fields: dict, axis: int, value: float):
     cut = ~low_whole & ~high_whole
     cut_idx = np.nonzero(cut)[0]
     n = points.shape[0]
-    new_pts, new_fields, ids = [], {k: [] for k in fields}, {}
+    ids: dict = {}                     # crossing edge (lower id, higher id) -> new point id
 
     def edge_id(i, j):
-        key = (min(i, j), max(i, j))
+        key = (i, j) if i < j else (j, i)
         k = ids.get(key)
         if k is None:
-            a, b = key
-            t = d_all[a] / (d_all[a] - d_all[b])
-            q = points[a] + t * (points[b] - points[a])
-            q[axis] = value                            # on the plane exactly
-            new_pts.append(q)
-            for name, f in fields.items():
-                new_fields[name].append(f[a] + t * (f[b] - f[a]))
-            k = ids[key] = n + len(new_pts) - 1
+            k = ids[key] = n + len(ids)
         return k
+    # The pieces, one cut cell at a time (Python: the cut cells are a thin layer); the new
+    # points after, all at once.
     low_cut, high_cut = [], []
-    for c in cut_idx:
-        cell = [int(x) for x in cells[c]]
-        d = dc[c]
+    for cell, d in zip(cells[cut_idx].tolist(), dc[cut_idx].tolist()):
         low_cut += _side_pieces(cell, d, edge_id)
-        high_cut += _side_pieces(cell, -d, edge_id)
-    all_pts = np.vstack([points] + ([np.array(new_pts)] if new_pts else []))
-    all_fields = {k: np.concatenate([np.asarray(v, np.float64), np.array(new_fields[k],
-                                                                          np.float64)])
-                  for k, v in fields.items()}
+        high_cut += _side_pieces(cell, [-x for x in d], edge_id)
+    if ids:
+        ab = np.array(list(ids), np.int64)                 # in the order of their ids
+        a, b = ab[:, 0], ab[:, 1]
+        t = d_all[a] / (d_all[a] - d_all[b])
+        q = points[a] + t[:, None] * (points[b] - points[a])
+        q[:, axis] = value                                 # on the plane exactly
+        all_pts = np.vstack([points, q])
+        all_fields = {k: np.concatenate([np.asarray(f, np.float64),
+                                         np.asarray(f, np.float64)[a] + t * (
+                                             np.asarray(f, np.float64)[b]
+                                             - np.asarray(f, np.float64)[a])])
+                      for k, f in fields.items()}
+    else:
+        all_pts = points
+        all_fields = {k: np.asarray(f, np.float64) for k, f in fields.items()}
 
     def part(whole_mask, pieces):
         c = np.vstack([cells[whole_mask]] + ([np.array(pieces, np.int64)] if pieces else []))
