@@ -164,14 +164,14 @@ RGBA8 = (3 * U8 + 1e-6, 6 * U8 + 1e-6)
 
 
 @pytest.mark.parametrize("model,bound", [("ea", 5e-7), ("absorption", 5e-7), ("emission", 5e-7),
-                                         ("mip", 0.0), ("iso", 0.0)])
+                                         ("depthcue", 5e-7), ("mip", 0.0), ("iso", 0.0)])
 def test_uncut_bricks_float_path(model, bound):
     m = box(4)
     kw = {"iso": (float(np.mean(m.scalar_range)),)} if model == "iso" else {}
     a, b, res, scene = _pair(m, 2, "float", model, **kw)
     assert scene.info["cells_cut"] == 0 and scene.info["cells"] == [160, 160]
-    op = {"ea": "over", "absorption": "multiply", "emission": "add", "mip": "max",
-          "iso": "first"}[model]
+    op = {"ea": "over", "absorption": "multiply", "emission": "add", "depthcue": "add",
+          "mip": "max", "iso": "first"}[model]
     assert res.stats["sort_last"]["operator"] == op
     assert np.abs(a - b).max() <= bound
     assert a.max() > 0.1                                  # a real image
