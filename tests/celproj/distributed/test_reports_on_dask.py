@@ -37,8 +37,11 @@ def _outputs(rows, where):
 
 
 def test_sweep_same_bytes_with_and_without_a_cluster(client, tmp_path):
-    msgs = []
-    alone = evt.run_sweep("box:2", SWEEP, repeats=1, accounting=False)
+    msgs, here = [], []
+    alone = evt.run_sweep("box:2", SWEEP, repeats=1, accounting=False, log=here.append)
+    # one reference per image size (16 and 8 px), shared by the settings of that size
+    refs = [m for m in here if "] references: " in m]
+    assert [m.split(":")[1].strip() for m in refs] == ["reference ea 16x16", "reference ea 8x8"]
     spread = evt.run_sweep("box:2", SWEEP, repeats=1, accounting=False, client=client,
                            log=msgs.append)
     assert [r["label"] for r in spread] == [s.label() for s in SWEEP]
