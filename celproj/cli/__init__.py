@@ -470,6 +470,8 @@ def _render_sort_last(args, view, iso, lights, camera, options, vtk_given=(),
     bricks = args.bricks if args.bricks is not None else 1
     spec = parse_scheduler(args.scheduler)
     mesh = load_mesh(args.mesh, args.scalar, args.q)
+    from ..projection.camera import ViewCamera
+
     if vtk_given or isinstance(camera, ViewCamera):
         camera = _vtk_camera(args, camera, mesh)
     extra = {}

@@ -66,19 +66,24 @@ OPERATORS = ("over", "add", "multiply", "max", "first")
 # ------------------------------------------------------------------------------ bricks
 @dataclass(eq=False)
 class BrickMesh(TetMesh):
-    """A brick of a larger mesh: its own cells and points, the whole mesh's ``bounds``,
-    ``scalar_range`` and longest edge (module docstring). ``region``: the brick's box
-    ``(2, 3)`` (the k-d cell it fills); ``index``: its place among the bricks."""
+    """A brick of a larger mesh: its own cells and points, the whole mesh's ``bounds`` /
+    ``corners``, ``scalar_range`` and longest edge (module docstring). ``region``: the
+    brick's box ``(2, 3)`` (the k-d cell it fills); ``index``: its place among the bricks."""
 
-    frame_bounds: np.ndarray = None
+    frame_bounds: np.ndarray = None       # (2, 3) corners of the whole mesh
     frame_scalar_range: tuple = None
     frame_max_edge: float = None
     region: np.ndarray = None
     index: int = 0
 
     @property
-    def bounds(self) -> np.ndarray:
+    def corners(self) -> np.ndarray:
         return np.array(self.frame_bounds, np.float64)
+
+    @property
+    def bounds(self) -> np.ndarray:
+        """The whole mesh's bounds in VTK's order (as :attr:`TetMesh.bounds`)."""
+        return self.corners.T.reshape(-1)
 
     @property
     def scalar_range(self) -> tuple[float, float]:
@@ -256,7 +261,7 @@ def kd_partition(mesh: TetMesh, k: int, split: str = "cells"):
     if split not in ("cells", "middle"):
         raise DistributedError(f"split must be 'cells' or 'middle', got {split!r}")
     t0 = time.perf_counter()
-    whole_bounds = np.asarray(mesh.bounds, np.float64)
+    whole_bounds = np.asarray(mesh.corners, np.float64)
     whole_range = mesh.scalar_range
     whole_edge = mesh.max_edge_length()
     name = mesh.scalar_name
