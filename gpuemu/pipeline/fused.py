@@ -37,6 +37,7 @@ from __future__ import annotations
 
 import hashlib
 import os
+import re
 import threading
 from dataclasses import dataclass, field
 
@@ -256,8 +257,8 @@ def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
     T = []                                     # per-triangle statements
     T += ["X0 = X[t, 0]", "X1 = X[t, 1]", "X2 = X[t, 2]",
           "Y0 = Y[t, 0]", "Y1 = Y[t, 1]", "Y2 = Y[t, 2]",
-          "ex0 = EX[t, 0]", "ex1 = EX[t, 1]", "ex2 = EX[t, 2]",
-          "ey0 = EY[t, 0]", "ey1 = EY[t, 1]", "ey2 = EY[t, 2]",
+          "edx0 = EX[t, 0]", "edx1 = EX[t, 1]", "edx2 = EX[t, 2]",
+          "edy0 = EY[t, 0]", "edy1 = EY[t, 1]", "edy2 = EY[t, 2]",
           "bi0 = BI[t, 0]", "bi1 = BI[t, 1]", "bi2 = BI[t, 2]",
           "af = np.float64(AREA[t])",
           "i_lo = max(I0[t], tx0)", "i_hi = min(I1[t], tx1)",
@@ -287,9 +288,9 @@ def _kernel_source(plan: DrawPlan, ops: LaneCode) -> tuple[str, list]:
           "    py = jj * one + half",
           "    for ii in range(i_lo, i_hi + 1):",
           "        px = ii * one + half",
-          "        e0 = ex0 * (py - Y1) - ey0 * (px - X1)",
-          "        e1 = ex1 * (py - Y2) - ey1 * (px - X2)",
-          "        e2 = ex2 * (py - Y0) - ey2 * (px - X0)",
+          "        e0 = edx0 * (py - Y1) - edy0 * (px - X1)",
+          "        e1 = edx1 * (py - Y2) - edy1 * (px - X2)",
+          "        e2 = edx2 * (py - Y0) - edy2 * (px - X0)",
           "        if e0 + bi0 <= 0 or e1 + bi1 <= 0 or e2 + bi2 <= 0:",
           "            continue"]
     F = []                                     # per-fragment statements
@@ -387,6 +388,11 @@ def _kernel(plan: DrawPlan, ops: LaneCode):
     # q8 / c01: the ordered stage's own store conversions are the incoming colour's
     # encoding too (Framebuffer.encode_color: clamp to [0, 1], round half up to 8 bits)
     env = merge_env(plan.stage.lane.env, ops.env, {"np": np, "q8": _q8, "c01": _c01})
+    # a local of the routine must not shadow a global of a lane (ARBfp's ex2 was once an edge
+    # coefficient's name)
+    shadowed = sorted(set(re.findall(r"^\s*(\w+) = ", src, re.M)) & set(env))
+    if shadowed:
+        raise ValueError(f"fused kernel: the locals {shadowed} shadow the lanes' globals")
     label = hashlib.sha1(repr(key).encode()).hexdigest()[:10]
     fn = jit_generated(src, "fused_kernel", env, "fused", f"<fused kernel {label}>",
                        fastmath=False, nogil=True, error_model="numpy")

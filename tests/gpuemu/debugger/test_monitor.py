@@ -474,10 +474,11 @@ _CTTY = ("import os, sys; os.close(os.open(os.ttyname(0), os.O_RDWR)); "
          "os.execv(sys.argv[1], sys.argv[1:])")
 
 
-def _terminal_session(argv, exchanges, timeout=120.0):
+def _terminal_session(argv, exchanges, timeout=300.0):
     """Run ``argv`` in a new pseudo-terminal that is its controlling terminal; for each
     (keys, expected) send keys after the prompt and require the expected bytes in the reply.
-    Returns (transcript, exit status)."""
+    Returns (transcript, exit status). ``timeout`` only catches a hang: a loaded machine
+    compiling kernels for the first time can take minutes."""
     import os
     import pty
     import select

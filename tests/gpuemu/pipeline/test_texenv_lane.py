@@ -10,7 +10,6 @@ renamed apart, so the test compiles few functions) and compared bit for bit with
 """
 from __future__ import annotations
 
-import itertools
 import re
 
 import numba
@@ -400,7 +399,8 @@ def test_lambda_cannot_change_the_lookups_the_lane_makes_without_it():
         assert not tex.lod_matters
         textures[u] = tex
         units.append(tex_unit(gl.MODULATE))
-    lod = {u: rng.choice(SPECIAL, N).astype(np.float32) * F32(3) for u in textures}
+    with np.errstate(over="ignore"):            # the largest special values overflow to inf
+        lod = {u: rng.choice(SPECIAL, N).astype(np.float32) * F32(3) for u in textures}
     got = run_lanes([texenv_lane.texenv_stage(units, textures, FogState(), False, False)],
                     attrs)
     assert same_bits(got[0], staged(units, textures, attrs, lod=lod))
