@@ -2,6 +2,7 @@
 from __future__ import annotations
 
 import io
+import os
 import pathlib
 import sys
 
@@ -470,11 +471,14 @@ def test_print_expression_errors_and_no_python_eval(session):
 #: makes it the controlling terminal, then becomes the program: so Ctrl-C (byte 3) on the
 #: terminal is a SIGINT to the program, as in a shell. (Python code between fork and exec in a
 #: process with threads, as pty.fork needs, could hang; this runs after the exec.)
-_CTTY = ("import os, sys; os.close(os.open(os.ttyname(0), os.O_RDWR)); "
+#: SIGINT back to its default first: a parent that ignores it (a test runner's worker) would
+#: hand the ignored disposition on through exec, and Ctrl-C would do nothing.
+_CTTY = ("import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); "
+         "os.close(os.open(os.ttyname(0), os.O_RDWR)); "
          "os.execv(sys.argv[1], sys.argv[1:])")
 
 
-def _terminal_session(argv, exchanges, timeout=300.0):
+def _terminal_session(argv, exchanges, timeout=float(os.environ.get("GPUEMU_TEST_PTY_TIMEOUT", 300))):
     """Run ``argv`` in a new pseudo-terminal that is its controlling terminal; for each
     (keys, expected) send keys after the prompt and require the expected bytes in the reply.
     Returns (transcript, exit status). ``timeout`` only catches a hang: a loaded machine
