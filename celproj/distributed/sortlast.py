@@ -420,6 +420,11 @@ class SortLastScene:
             t0 = time.perf_counter()
             # Each brick goes to one worker (spread over them), once; views reuse them.
             self._futures = self.client.scatter(self.brick_meshes, hash=False)
+            # each brick's render runs where the brick is (no work stealing copies a brick to
+            # a second worker: a worker holds only its bricks)
+            held = self.client.who_has(self._futures)
+            self._homes = [sorted(held[f.key])[0] if held.get(f.key) else None
+                           for f in self._futures]
             self.info["scatter_seconds"] = time.perf_counter() - t0
 
     def _camera(self, size, view, zoom, camera):
@@ -466,8 +471,10 @@ class SortLastScene:
             brick_seconds = [o[1] for o in outs]
         else:
             cl = self.client
-            outs = [cl.submit(_render_brick, f, kw, clear, pure=False, retries=2)
-                    for f in self._futures]
+            outs = [cl.submit(_render_brick, f, kw, clear, pure=False, retries=2,
+                              **({"workers": [home], "allow_other_workers": False}
+                                 if home is not None else {}))
+                    for f, home in zip(self._futures, self._homes)]
             imgs = [cl.submit(_image, o, pure=False) for o in outs]
             final = _reduce(self.tree, imgs, towards, op,
                             lambda f, b: cl.submit(_combine, f, b, op, pure=False))
