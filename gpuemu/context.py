@@ -2644,32 +2644,31 @@ class Context(RegisterCombinersCommands, TextureShaderCommands, AtiFragmentShade
                                          "this state")
             if self._keeps_color_sum_and_fog(shader):
                 csum = self._color_sum_applies(vp_mode) or vp_mode
-                f = self.fog
-                fkey = (id(stage), csum, f.enabled, f.mode, f.start, f.end, f.density,
-                        tuple(f.color))
-                hit = self._fused_post.get(fkey)
-                if hit is None or hit[0] is not stage:
-                    if len(self._fused_post) > 16:
-                        self._fused_post.clear()
-                    hit = self._fused_post[fkey] = (
-                        stage, _fused.with_color_sum_and_fog(stage, csum, f))
-                stage = hit[1]
+                stage = self._fused_post_stage(
+                    (id(stage), csum), stage,
+                    lambda: _fused.with_color_sum_and_fog(stage, csum, self.fog))
             return stage
         csum = self._color_sum_applies(vp_mode) or vp_mode
-        f = self.fog
         if any(unit.active_target() is not None for unit in self.tex_units):
             # conventional texturing: the texture environments as lane code (the textures'
             # data and the environment colours are the stage's values, so no cache here)
             from .pipeline.texenv_lane import texenv_stage
-            return texenv_stage(self.tex_units, bound, f, self._color_sum_applies(vp_mode),
-                                vp_mode)
-        ckey = ("conventional", csum, f.enabled, f.mode, f.start, f.end, f.density,
-                tuple(f.color))
-        hit = self._fused_post.get(ckey)
-        if hit is None:
+            return texenv_stage(self.tex_units, bound, self.fog,
+                                self._color_sum_applies(vp_mode), vp_mode)
+        return self._fused_post_stage(("conventional", csum), None,
+                                      lambda: _fused.conventional_stage([], self.fog, csum))
+
+    def _fused_post_stage(self, key, owner, build):
+        """The stage ``build()`` makes for ``key`` and the fog state, built once (a small
+        cache: ``owner`` is the stage it wraps, checked by identity since ``key`` holds its
+        id)."""
+        f = self.fog
+        key = key + (f.enabled, f.mode, f.start, f.end, f.density, tuple(f.color))
+        hit = self._fused_post.get(key)
+        if hit is None or hit[0] is not owner:
             if len(self._fused_post) > 16:
                 self._fused_post.clear()
-            hit = self._fused_post[ckey] = (None, _fused.conventional_stage([], f, csum))
+            hit = self._fused_post[key] = (owner, build())
         return hit[1]
 
     def _draw_fused(self, st, t2, tris, prim, front, xw, yw, zw, inv_w, vattrs, used_tex,
