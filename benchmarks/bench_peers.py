@@ -80,73 +80,13 @@ def _rss_mb() -> float:
 
 
 def _vtk(kind, mesh, cam, size, repeats):
-    import vtk
-    from vtk.util import numpy_support as ns
+    """VTK's mapper through :mod:`celproj.reports.peers` (the TF back as VTK's points: its
+    unit distance is 0.9 / the largest extinction = ``UNIT_DISTANCE`` for ``POINTS``);
+    RGB over black, top row first, and the best warm frame."""
+    from celproj.reports.peers import render_vtk
 
-    pts = vtk.vtkPoints()
-    pts.SetData(ns.numpy_to_vtk(np.ascontiguousarray(mesh.points, np.float64), deep=True))
-    grid = vtk.vtkUnstructuredGrid()
-    grid.SetPoints(pts)
-    cells = np.hstack([np.full((mesh.n_cells, 1), 4), mesh.cells]).astype(np.int64).ravel()
-    ca = vtk.vtkCellArray()
-    ca.SetCells(mesh.n_cells, ns.numpy_to_vtkIdTypeArray(cells, deep=True))
-    grid.SetCells(vtk.VTK_TETRA, ca)
-    sc = ns.numpy_to_vtk(np.ascontiguousarray(mesh.scalars, np.float64), deep=True)
-    sc.SetName("s")
-    grid.GetPointData().SetScalars(sc)
-    ctf, otf = vtk.vtkColorTransferFunction(), vtk.vtkPiecewiseFunction()
-    for s, r, g, b, a in POINTS:
-        ctf.AddRGBPoint(s, r, g, b)
-        otf.AddPoint(s, a)
-    prop = vtk.vtkVolumeProperty()
-    prop.SetColor(ctf)
-    prop.SetScalarOpacity(otf)
-    prop.SetScalarOpacityUnitDistance(UNIT_DISTANCE)
-    prop.SetInterpolationTypeToLinear()
-    prop.ShadeOff()
-    if kind == "vtk-pt":
-        mapper = vtk.vtkProjectedTetrahedraMapper()
-    else:
-        mapper = vtk.vtkUnstructuredGridVolumeRayCastMapper()
-        mapper.SetNumberOfThreads(os.cpu_count() or 1)
-    mapper.SetInputData(grid)
-    vol = vtk.vtkVolume()
-    vol.SetMapper(mapper)
-    vol.SetProperty(prop)
-    ren = vtk.vtkRenderer()
-    ren.SetBackground(0, 0, 0)
-    ren.AddVolume(vol)
-    win = vtk.vtkRenderWindow()
-    win.SetOffScreenRendering(1)
-    win.AddRenderer(ren)
-    win.SetSize(size, size)
-    # celproj's orbit camera as VTK's: the eye on the modelview's +z axis, 2 radii away
-    mv = np.asarray(cam.modelview, np.float64)
-    rot = mv[:3, :3]
-    b = mesh.corners
-    centre = b.mean(axis=0)
-    radius = 0.5 * float(np.linalg.norm(b[1] - b[0]))
-    c = ren.GetActiveCamera()
-    c.ParallelProjectionOn()
-    c.SetFocalPoint(*centre)
-    c.SetPosition(*(centre + rot.T @ np.array([0.0, 0.0, 2.0 * radius])))
-    c.SetViewUp(*(rot.T @ np.array([0.0, 1.0, 0.0])))
-    c.SetParallelScale(1.0 / float(cam.projection[1, 1]))
-    c.SetClippingRange(0.5 * radius, 3.5 * radius)
-    win.Render()
-    best = np.inf
-    for _ in range(repeats):
-        t = time.perf_counter()
-        win.Render()
-        best = min(best, time.perf_counter() - t)
-    grab = vtk.vtkWindowToImageFilter()
-    grab.SetInput(win)
-    grab.SetInputBufferTypeToRGB()
-    grab.ReadFrontBufferOff()
-    grab.Update()
-    img = ns.vtk_to_numpy(grab.GetOutput().GetPointData().GetScalars())
-    img = img.reshape(size, size, 3)[::-1].astype(np.float32) / 255.0    # top row first
-    return img, best
+    img, info = render_vtk(mesh, transfer_function(), cam, size, kind, repeats=repeats)
+    return img[::-1, :, :3], info["seconds_min"]
 
 
 def worker(kind, n, size, repeats, out_path):

@@ -1,6 +1,7 @@
 """``celproj report {error-vs-time,stability}``: registered with :func:`celproj.cli.register_subcommand`."""
 from __future__ import annotations
 
+import argparse
 import sys
 
 __all__ = ["add_parser", "report_command"]
@@ -28,6 +29,15 @@ def add_parser(sub):
                    help="timed renders per setting (default 3, 5 with --full)")
     e.add_argument("--size", type=int, default=None, metavar="N",
                    help="base image size N x N (default 64; --full: every size becomes N)")
+    e.add_argument("--sizes", default=None, metavar="N[,M...]",
+                   help="the full-size sweep at these image sizes (e.g. 512,800): every path, "
+                        "table size, minimum texture size, precision and the edge fix one axis "
+                        "at a time, the ray caster by passes, the other models, and VTK's "
+                        "mappers when VTK is installed (default mesh: chamber)")
+    e.add_argument("--peers", default=None, action=argparse.BooleanOptionalAction,
+                   help="VTK's projected tetrahedra and ray cast mappers as points and rows "
+                        "(pip install 'gpuemu[peers]'; default: with --full and --sizes when "
+                        "VTK is installed)")
     e.add_argument("--view", default="30,20", metavar="AZIMUTH,ELEVATION")
     e.add_argument("--metric", default="rmse", choices=("rmse", "p99", "max"),
                    help="error axis of the plot and the targets (default rmse)")
@@ -93,11 +103,30 @@ def report_command(args, out=None, err=None) -> int:
                 raise RenderError(f"--repeats must be at least 1, got {args.repeats}")
             if args.size is not None and not 4 <= args.size <= 4096:
                 raise RenderError(f"--size must be between 4 and 4096, got {args.size}")
+            sizes = None
+            if args.sizes is not None:
+                try:
+                    sizes = tuple(int(v) for v in args.sizes.split(",") if v.strip())
+                except ValueError:
+                    raise RenderError(f"--sizes wants integers like 512,800, got "
+                                      f"{args.sizes!r}") from None
+                if not sizes or any(not 4 <= n <= 4096 for n in sizes):
+                    raise RenderError(f"--sizes wants sizes between 4 and 4096, got "
+                                      f"{args.sizes!r}")
+                if args.full or args.size is not None:
+                    raise RenderError("--sizes is its own sweep: not with --full or --size")
+            if args.peers:
+                from ..reports.peers import have_vtk
+                if not have_vtk():
+                    raise RenderError("--peers needs VTK: pip install 'gpuemu[peers]'")
             cmd = "celproj report error-vs-time" + (f" {args.mesh}" if args.mesh else "") + \
-                f" -o {args.output}" + (" --full" if args.full else "")
+                f" -o {args.output}" + (" --full" if args.full else "") + \
+                (f" --sizes {','.join(map(str, sizes))}" if sizes else "") + \
+                ("" if args.peers is None else " --peers" if args.peers else " --no-peers")
             rows = error_vs_time(args.mesh, args.output, full=args.full, repeats=args.repeats,
                                  size=args.size, view=view, y=args.metric, command=cmd, log=log,
-                                 doc=args.doc, scheduler=scheduler)
+                                 doc=args.doc, scheduler=scheduler, sizes=sizes,
+                                 peers=args.peers)
             bad = [r for r in rows if r.get("error")]
             print(f"celproj report: wrote {args.output}/results.csv, error_vs_time.png, "
                   f"report.md ({len(rows)} settings"

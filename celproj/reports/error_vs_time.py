@@ -40,8 +40,12 @@ __all__ = ["Setting", "short_sweep", "full_sweep", "run_sweep", "pareto_front", 
            "CSV_COLUMNS", "TIME_COLUMNS", "ERROR_TARGETS", "SERIES", "failed",
            "succeeded", "write_outputs"]
 
-#: Series of the plot (one per path; the ray caster's pass counts and time limits separately).
-SERIES = ("geforce3", "radeon8500", "float", "raycast")
+#: Series of the plot (one per path; the ray caster's pass counts and time limits separately),
+#: then the peers (VTK's mappers, :mod:`celproj.reports.peers`).
+SERIES = ("geforce3", "radeon8500", "float", "raycast", "vtk-pt", "vtk-rc")
+#: The peers' series: points on the plot and rows of the tables, not part of the Pareto front
+#: or of the fastest-setting table (those choose a celproj setting); compared in "Peers".
+PEER_SERIES = ("vtk-pt", "vtk-rc")
 #: Models besides emission-absorption in the sweeps (each path at the base setting).
 OTHER_MODELS = ("mip", "iso")
 #: Opaque models: the hardware paths' framebuffer alpha is the alpha-tested table alpha, so
@@ -57,7 +61,9 @@ class Setting:
 
     Attributes
     ----------
-    path : {"geforce3", "radeon8500", "float", "raycast"}
+    path : {"geforce3", "radeon8500", "float", "raycast", "vtk-pt", "vtk-rc"}
+        The last two: VTK's projected tetrahedra and unstructured ray cast mappers on the same
+        mesh, transfer function and camera (:mod:`celproj.reports.peers`).
     table_size : int
         Pre-integration table texels per axis (scalar and length axes).
     min_texture_size : int
@@ -93,6 +99,9 @@ class Setting:
         return head + self._label()
 
     def _label(self) -> str:
+        if self.path in PEER_SERIES:
+            from .peers import KINDS
+            return f"{KINDS[self.path]} {self.size}px"
         if self.path == "raycast":
             stop = (f"{self.passes} passes" if self.passes is not None else
                     f"{self.time_limit:g} s" if self.time_limit is not None else "complete")
@@ -120,6 +129,12 @@ def _dedupe(settings):
             s = replace(s, table_size=64, min_texture_size=32, precision="float")
         elif s.path == "radeon8500":
             s = replace(s, min_texture_size=32)
+        if s.path in PEER_SERIES:
+            if s.model != "ea":
+                raise ValueError(f"the VTK peers render emission-absorption only, not "
+                                 f"{s.model!r}")
+            s = replace(s, table_size=64, min_texture_size=32, precision="float",
+                        edge_fix=False, passes=None, time_limit=None)
         if s.path == "raycast":
             if s.model != "ea":
                 raise ValueError(f"the ray caster renders emission-absorption only, not "
@@ -131,9 +146,21 @@ def _dedupe(settings):
     return out
 
 
-def short_sweep(size: int = 64) -> list[Setting]:
+def peer_settings(sizes, peers=None) -> list[Setting]:
+    """The VTK peers at each size (:mod:`celproj.reports.peers`): none when ``peers`` is False
+    or when it is None and VTK is not installed."""
+    from .peers import have_vtk
+    if peers is None:
+        peers = have_vtk()
+    if not peers:
+        return []
+    return [Setting(path=k, size=n) for n in sizes for k in PEER_SERIES]
+
+
+def short_sweep(size: int = 64, peers: bool | None = False) -> list[Setting]:
     """The default sweep (a few minutes): one axis at a time around the base setting
-    (table 64, minimum texture 32, hardware precision, ``size`` pixels, no edge fix)."""
+    (table 64, minimum texture 32, hardware precision, ``size`` pixels, no edge fix); with
+    ``peers`` (None: if VTK is installed) VTK's two mappers too."""
     out = []
     for path in ("geforce3", "radeon8500", "float"):
         base = Setting(path=path, size=size)
@@ -151,13 +178,40 @@ def short_sweep(size: int = 64) -> list[Setting]:
     # (the visibility sort, the depth buffer, blending, the 3D table) with the time saved.
     out += [Setting(path=p, size=size, model=m) for m in OTHER_MODELS
             for p in ("geforce3", "radeon8500", "float")]
-    return _dedupe(out)
+    return _dedupe(out + peer_settings([size], peers))
 
 
-def full_sweep() -> list[Setting]:
+def sizes_sweep(sizes=(512, 800), peers: bool | None = None) -> list[Setting]:
+    """The full-size sweep (``--sizes``): at each image size, every axis one at a time around
+    the base setting (table 64, minimum texture 32, hardware precision, no edge fix): every
+    table size (8 ... 128) on both hardware paths, every GeForce3 minimum texture size
+    (8 ... 64), float precision, the edge fix; the float path with and without the edge fix;
+    the ray caster after 1 ... 64 passes and complete; the other optical models at the base
+    setting; and, with ``peers`` (None: if VTK is installed), VTK's projected tetrahedra and
+    ray cast mappers. The full product of the axes is ``--full``'s (hours at small sizes)."""
+    out = []
+    for size in sizes:
+        for path in ("geforce3", "radeon8500"):
+            base = Setting(path=path, size=size)
+            out.append(base)
+            out += [replace(base, table_size=n) for n in (8, 16, 32, 128)]
+            if path == "geforce3":
+                out += [replace(base, min_texture_size=n) for n in (8, 16, 64)]
+            out.append(replace(base, precision="float"))
+            out.append(replace(base, edge_fix=True))
+        out += [Setting(path="float", size=size), Setting(path="float", size=size, edge_fix=True)]
+        out += [Setting(path="raycast", size=size, passes=k) for k in (1, 2, 4, 8, 16, 32, 64)]
+        out.append(Setting(path="raycast", size=size))
+        out += [Setting(path=p, size=size, model=m) for m in OTHER_MODELS
+                for p in ("geforce3", "radeon8500", "float")]
+    return _dedupe(out + peer_settings(sizes, peers))
+
+
+def full_sweep(peers: bool | None = None) -> list[Setting]:
     """The ``--full`` sweep: every combination of table size (8 ... 128), minimum texture size
-    (8 ... 64, GeForce3), precision, image size (64, 128, 256) and edge fix per path, and the ray
-    caster after 1 ... 64 passes and at time limits."""
+    (8 ... 64, GeForce3), precision, image size (64, 128, 256) and edge fix per path, the ray
+    caster after 1 ... 64 passes and at time limits, and (``peers``; None: if VTK is
+    installed) VTK's two mappers at each size."""
     out = []
     for size in (64, 128, 256):
         for edge_fix in (False, True):
@@ -177,7 +231,7 @@ def full_sweep() -> list[Setting]:
                 out += [Setting("geforce3", n, 32, "hardware", size, False, model=m),
                         Setting("radeon8500", n, 32, "hardware", size, False, model=m)]
             out.append(Setting(path="float", size=size, model=m))
-    return _dedupe(out)
+    return _dedupe(out + peer_settings((64, 128, 256), peers))
 
 
 # ------------------------------------------------------------------------------ scene
@@ -416,6 +470,17 @@ def _raycast_task(scene: _Scene, group: tuple, ref, repeats: int, accounting: bo
     return rows
 
 
+def _vtk_task(scene: _Scene, s: Setting, ref, repeats: int) -> list:
+    """One VTK peer: its warm renders' time and its error against the same reference."""
+    from .peers import render_vtk, vtk_grid
+
+    ref = _check_reference(ref, s)
+    grid = _cached(scene.mesh, "vtk-grid", lambda: vtk_grid(scene.mesh))
+    img, info = render_vtk(scene.mesh, scene.tf, _camera(scene, s.size), s.size, s.path,
+                           repeats=repeats, grid=grid)
+    return [_row(scene, s, img, info, ref, repeats, False)[0]]
+
+
 def failed_row(s: Setting, error: str, *, repeats: int, cells: int) -> dict:
     """The row of a setting whose task failed: the setting, no figures, ``error``."""
     return {**asdict(s), "label": s.label(), "series": s.path,
@@ -487,13 +552,15 @@ def run_sweep(mesh, settings, *, repeats: int = 3, view=(30.0, 20.0), tf=None,
                 ray_groups[key] = []
                 jobs.append(("raycast", ray_groups[key]))
             ray_groups[key].append(s)
+        elif s.path in PEER_SERIES:
+            jobs.append(("vtk", [s]))
         else:
             jobs.append(("emulated", [s]))
 
     def job_label(kind, group):
         s = group[0]
-        return (s.label() if kind == "emulated" else
-                f"raycast {s.size}px table {s.table_size} ({len(group)} settings)")
+        return (f"raycast {s.size}px table {s.table_size} ({len(group)} settings)"
+                if kind == "raycast" else s.label())
 
     ctx = contextlib.nullcontext(client) if client is not None else open_client(scheduler,
                                                                                 log=log)
@@ -539,6 +606,8 @@ def _progress_note(rows) -> str:
 def _job_task(kind, scene, group, ref, repeats, accounting):
     if kind == "raycast":
         return _raycast_task(scene, group, ref, repeats, accounting)
+    if kind == "vtk":
+        return _vtk_task(scene, group[0], ref, repeats)
     return _setting_task(scene, group[0], ref, repeats, accounting)
 
 
@@ -620,13 +689,24 @@ def read_csv(path) -> list[dict]:
 
 
 _STYLE = {"geforce3": ("tab:green", "o"), "radeon8500": ("tab:red", "s"),
-          "float": ("tab:blue", "^"), "raycast": ("tab:purple", "D")}
+          "float": ("tab:blue", "^"), "raycast": ("tab:purple", "D"),
+          "vtk-pt": ("black", "X"), "vtk-rc": ("tab:gray", "P")}
 
 
 def ea_rows(rows) -> list:
     """The emission-absorption rows with figures (the sweep's main axis; rows without a model
     count; failed settings are listed apart, :func:`failed`)."""
     return [r for r in succeeded(rows) if str(r.get("model") or "ea") == "ea"]
+
+
+def own_rows(rows) -> list:
+    """The rows of celproj's own settings (not the VTK peers)."""
+    return [r for r in rows if r["series"] not in PEER_SERIES]
+
+
+def peer_rows(rows) -> list:
+    """The rows of the VTK peers."""
+    return [r for r in rows if r["series"] in PEER_SERIES]
 
 
 def plot(rows, path, y: str = "rmse", title: str | None = None) -> None:
@@ -646,10 +726,11 @@ def plot(rows, path, y: str = "rmse", title: str | None = None) -> None:
         if pts:
             c, mk = _STYLE[series]
             ax.scatter(*zip(*pts), color=c, marker=mk, label=series, alpha=0.8, s=28)
-    front = pareto_front(rows, y=y)
+    own = own_rows(rows)
+    front = pareto_front(own, y=y)
     if front:
-        fx = [float(rows[i]["seconds"]) for i in front]
-        fy = [max(float(rows[i][y]), floor) for i in front]
+        fx = [float(own[i]["seconds"]) for i in front]
+        fy = [max(float(own[i][y]), floor) for i in front]
         ax.step(fx, fy, where="post", color="black", lw=1.0, label="Pareto front")
         ax.scatter(fx, fy, facecolors="none", edgecolors="black", s=90, lw=1.2)
     ax.set_xscale("log")
@@ -682,7 +763,8 @@ def write_report(rows, path, *, mesh_label: str, command: str, y: str = "rmse",
     rows = succeeded(rows)
     all_rows = rows
     others = [r for r in rows if str(r.get("model") or "ea") != "ea"]
-    rows = ea_rows(rows)
+    peers = peer_rows(ea_rows(rows))
+    rows = own_rows(ea_rows(rows))
     repeats = int(float((rows or all_rows or bad or [{"repeats": 0}])[0]["repeats"]))
     front = set(pareto_front(rows, y=y))
     lines = [f"# Error against run time: {mesh_label}", "",
@@ -721,6 +803,28 @@ def write_report(rows, path, *, mesh_label: str, command: str, y: str = "rmse",
                      f"{_g(r['rmse'])} | {_g(r['max'])} | {_g(r['p99'])} | {_g(r['psnr'])} | "
                      f"{per} | {int(float(r['nan']))}/{int(float(r['inf']))} | "
                      f"{r.get('left_out', '')} | {_g(r.get('time_saved_s', ''))} |")
+    if peers:
+        lines += ["", "## Peers (VTK)", "",
+                  "VTK's mappers on the same mesh, transfer function (its colour points, the "
+                  "extinction as opacity with a `ScalarOpacityUnitDistance`) and camera, in the "
+                  "same run, against the same reference (`celproj.reports.peers`: 8-bit RGBA "
+                  "read back, alpha from a second render over white). On the plot, not on the "
+                  "Pareto front. `celproj at least as accurate`: the fastest celproj setting of "
+                  "the same size whose error is at most the peer's, and its time over the "
+                  "peer's.", "",
+                  f"| peer | time (s) | RMSE | max | p99 | PSNR (dB) | celproj at least as "
+                  f"accurate ({y.upper()}) | time ratio |", "|---|---|---|---|---|---|---|---|"]
+        for r in peers:
+            same = [q for q in rows if int(float(q["size"])) == int(float(r["size"]))
+                    and math.isfinite(float(q["seconds"])) and float(q[y]) <= float(r[y])]
+            if same:
+                q = min(same, key=lambda q: (float(q["seconds"]), float(q[y])))
+                vs = f"{q['label']} ({_g(q['seconds'])} s)"
+                ratio = f"{float(q['seconds']) / float(r['seconds']):.2f}x"
+            else:
+                vs, ratio = "(none)", ""
+            lines.append(f"| {r['label']} | {_g(r['seconds'])} | {_g(r['rmse'])} | "
+                         f"{_g(r['max'])} | {_g(r['p99'])} | {_g(r['psnr'])} | {vs} | {ratio} |")
     if others:
         lines += ["", "## Other optical models", "",
                   "Each path at the base setting with the model's own default transfer "
@@ -765,7 +869,7 @@ def write_report(rows, path, *, mesh_label: str, command: str, y: str = "rmse",
 def summary_table(rows, y: str = "rmse") -> str:
     """Markdown: the Pareto front of the largest image size (setting, time, figures), over the
     emission-absorption rows."""
-    rows = ea_rows(rows)
+    rows = own_rows(ea_rows(rows))
     size = max(int(float(r["size"])) for r in rows)
     sub = [r for r in rows if int(float(r["size"])) == size]
     lines = [f"Pareto front at {size}x{size} ({y.upper()} against time; the fastest setting "
@@ -781,17 +885,27 @@ def summary_table(rows, y: str = "rmse") -> str:
 def error_vs_time(mesh=None, out_dir="report", *, full: bool = False, repeats: int | None = None,
                   size: int | None = None, settings=None, view=(30.0, 20.0), y: str = "rmse",
                   command: str | None = None, log=None, doc=None, scheduler=None,
-                  client=None) -> list[dict]:
+                  client=None, sizes=None, peers: bool | None = None) -> list[dict]:
     """Run the sweep and write ``results.csv``, ``error_vs_time.png`` and ``report.md`` to
     ``out_dir`` (and, with ``doc``, the Pareto table into that Markdown file's
     ``error-vs-time`` block). ``scheduler`` / ``client``: where the tasks run
-    (:func:`run_sweep`). Returns the rows."""
+    (:func:`run_sweep`). ``sizes``: the full-size sweep at those image sizes
+    (:func:`sizes_sweep`) instead of the short or full one. ``peers``: include VTK's mappers
+    (None: with ``full`` or ``sizes`` when VTK is installed; the short sweep only when True).
+    Returns the rows."""
     if mesh is None:
-        mesh = "chamber" if full else "box:8"
+        mesh = "chamber" if (full or sizes) else "box:8"
     if settings is None:
-        settings = full_sweep() if full else short_sweep(size or 64)
-        if size is not None and full:
-            settings = [replace(s, size=size) for s in settings]
+        if sizes:
+            if full:
+                raise ValueError("sizes= is its own sweep; not with full=True")
+            settings = sizes_sweep(tuple(int(n) for n in sizes), peers)
+        elif full:
+            settings = full_sweep(peers)
+            if size is not None:
+                settings = _dedupe([replace(s, size=size) for s in settings])
+        else:
+            settings = short_sweep(size or 64, bool(peers))
     repeats = repeats if repeats is not None else (5 if full else 3)
     rows = run_sweep(mesh, settings, repeats=repeats, view=view, log=log, scheduler=scheduler,
                      client=client)
