@@ -152,6 +152,12 @@ class CellProjectionArrays:
     origin : float64 (3,)
         What ``position`` (and the plane offsets) are relative to (:func:`recentre_origin`);
         model coordinates are ``position[:, :3] + origin``.
+    points : float32 (n_points, 3), optional
+        The mesh points as ``position`` holds them (relative to ``origin``).
+    face_points : int32 (n_cells, 4, 3), optional
+        The point of each vertex: vertex ``12 t + 3 f + j`` is point ``face_points[t, f, j]``
+        (the culling before the vertex stage, :mod:`celproj.projection.precull`, evaluates
+        the position per point).
     """
 
     position: np.ndarray
@@ -162,6 +168,8 @@ class CellProjectionArrays:
     scalar_range: tuple
     max_scale: float
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
+    points: np.ndarray | None = None
+    face_points: np.ndarray | None = None
 
     @property
     def n_cells(self) -> int:
@@ -252,6 +260,8 @@ def build_arrays(mesh: TetMesh, scalar_range=None, recentre="auto") -> CellProje
         # with the whole mesh's, so its table's length axis is the whole mesh's)
         mesh.max_edge_length() if n else 0.0,
         origin,
+        (mesh.points - origin).astype(np.float32),
+        glob.astype(np.int32),
     )
 
 

@@ -119,6 +119,8 @@ class RenderOptions:
     progress : bool or None
     reference_tol : float
     draw_observers : tuple
+    precull : bool
+        Culling before the vertex stage (:mod:`celproj.projection.precull`).
     """
 
     path: str
@@ -148,6 +150,7 @@ class RenderOptions:
     progress: object = None
     reference_tol: float = 1e-6
     draw_observers: tuple = ()
+    precull: bool = True
 
     def resolved_precision(self) -> str:
         """``precision``, or the path's default: float on the float path, else hardware."""
@@ -224,6 +227,12 @@ def _camera_option(mesh, camera, size, view, zoom, path):
     return cam, w, h
 
 
+def _bool_option(name: str, value) -> bool:
+    if value is True or value is False or isinstance(value, (np.bool_,)):
+        return bool(value)
+    raise RenderError(f"{name} must be True or False, got {value!r}")
+
+
 def validate_options(mesh, *, size=None, path: str = "geforce3", model: str = "ea", tf=None,
                      iso=None, lights=None, view=DEFAULT_VIEW, zoom: float = 1.0, camera=None,
                      table_size: int = DEFAULT_TABLE_SIZE, length_size: int | None = None,
@@ -231,7 +240,8 @@ def validate_options(mesh, *, size=None, path: str = "geforce3", model: str = "e
                      batch_cells: int = DEFAULT_BATCH_CELLS, ordering: str = "auto",
                      progress=None, engine: str = "fused", model_options: dict | None = None,
                      edge_fix=None, reference_tol: float = 1e-6, force=(), recentre="auto",
-                     draw_observers=(), scalar_range=None, unit_distance=None) -> RenderOptions:
+                     draw_observers=(), scalar_range=None, unit_distance=None,
+                     precull=True) -> RenderOptions:
     """Check a render's keywords (those of :func:`celproj.projection.renderer.render`) for
     ``mesh``; raises :class:`~celproj.errors.RenderError` naming the first bad one.
 
@@ -269,4 +279,5 @@ def validate_options(mesh, *, size=None, path: str = "geforce3", model: str = "e
         precision=precision, ordering=ordering, batch_cells=batch_cells, recentre=recentre,
         origin=origin, engine=engine, edge_fix=edge_fix, edge_fix_asked=edge_fix_asked,
         force=tuple(force), model_options=dict(model_options or {}), progress=progress,
-        reference_tol=reference_tol, draw_observers=tuple(draw_observers))
+        reference_tol=reference_tol, draw_observers=tuple(draw_observers),
+        precull=_bool_option("precull", precull))

@@ -136,6 +136,8 @@ class _Run:
     arrays: object               # celproj.projection.attributes.CellProjectionArrays
     thickness: float             # D, the longest edge: c[8].y = 1/D
     centred_length: bool         # the edge fix's texel-centred length axis is in use
+    program_text: str = ""       # the vertex program as loaded (set by _context)
+    precull: str = ""            # "on", or why the faces are culled in GL only (set by _draw)
 
 
 # ------------------------------------------------------------------------------ progress
@@ -243,7 +245,8 @@ class Renderer:
                ordering: str = "auto", progress=None, engine: str = "fused",
                model_options: dict | None = None, edge_fix=None,
                reference_tol: float = 1e-6, force=(), recentre="auto",
-               draw_observers=(), scalar_range=None, unit_distance=None) -> RenderResult:
+               draw_observers=(), scalar_range=None, unit_distance=None,
+               precull: bool = True) -> RenderResult:
         """Render one image. Parameters as :func:`render`.
 
         The steps, one method each: the options checked (:func:`validate_options`) and the
@@ -274,7 +277,7 @@ class Renderer:
             length_size=length_size, min_texture_size=min_texture_size, precision=precision,
             batch_cells=batch_cells, ordering=ordering, progress=progress, engine=engine,
             model_options=model_options, edge_fix=edge_fix, reference_tol=reference_tol,
-            force=force, recentre=recentre, draw_observers=draw_observers,
+            force=force, recentre=recentre, draw_observers=draw_observers, precull=precull,
             scalar_range=scalar_range, unit_distance=unit_distance)
         setup, req, fix_note = self._model(opts)
         if path == "reference":
@@ -392,6 +395,7 @@ class Renderer:
         if "lighting" in forced:
             text = _forced_lighting(text)
             source += " + forced lighting instructions"
+        run.program_text = text
         data = text.encode()
         ctx.LoadProgramNV(gl.VERTEX_PROGRAM_NV, 1, len(data), data)
         err = ctx.GetError()
@@ -499,26 +503,51 @@ class Renderer:
 
     def _draw(self, ctx, opts: RenderOptions, run: "_Run", order, times: dict) -> dict:
         """``DrawElements`` of every cell's faces in ``order``, ``batch_cells`` cells at a time;
-        the pipeline's counts summed over the draws, its phase times into ``times``."""
+        the pipeline's counts summed over the draws, its phase times into ``times``.
+
+        With ``opts.precull`` the faces GL would cull without clipping them are left out of
+        the elements (:mod:`celproj.projection.precull`, the same test on the same bits):
+        the vertex stage runs on the others only, the image is the same, and the counts say
+        what GL would have counted (``culled`` includes the faces left out, ``precull``
+        how many)."""
         mesh = self.mesh
         t0 = time.perf_counter()
+        test, why = None, "off (precull=False)"
+        if opts.precull:
+            from gpuemu import vp
+
+            from .precull import facing_test
+            test, why = facing_test(ctx, vp.assemble(run.program_text), run.arrays)
+        run.precull = "on" if test is not None else why
         bar = _Progress(mesh.n_cells, opts.progress)
-        idx_all = run.arrays.indices(order)
-        per = max(int(opts.batch_cells), 1) * 12
+        order = np.asarray(order, np.int64)
+        per = max(int(opts.batch_cells), 1)
         stage = {"vertex": 0.0, "geometry": 0.0, "raster": 0.0, "interpolate": 0.0,
                  "shade": 0.0, "ops": 0.0}
         counts = {"vertices": 0, "primitives": 0, "culled": 0, "fragments": 0, "killed": 0,
-                  "blended": 0, "written": 0, "clipped": 0}
+                  "blended": 0, "written": 0, "clipped": 0, "precull": 0}
+        ar12 = np.arange(12, dtype=np.uint32)
         try:
-            for start in range(0, idx_all.size, per):
-                idx = idx_all[start:start + per]
-                ctx.DrawElements(gl.TRIANGLES, idx.size, gl.UNSIGNED_INT, idx)
-                st = ctx.last_draw
-                for k in stage:
-                    stage[k] += st.seconds.get(k, 0.0)
-                for k in counts:
-                    counts[k] += getattr(st, k)
-                bar.update(min(mesh.n_cells, (start + per) // 12))
+            for start in range(0, order.size, per):
+                cells = order[start:start + per]
+                idx = (cells.astype(np.uint32)[:, None] * np.uint32(12) + ar12)
+                if test is not None:
+                    keep = test.submitted(cells)                       # (B, 4)
+                    left = int(keep.size - np.count_nonzero(keep))
+                    counts["precull"] += left
+                    counts["primitives"] += left
+                    counts["culled"] += left
+                    idx = idx.reshape(-1, 4, 3)[keep]
+                idx = idx.reshape(-1)
+                if idx.size:
+                    ctx.DrawElements(gl.TRIANGLES, idx.size, gl.UNSIGNED_INT, idx)
+                    st = ctx.last_draw
+                    for k in stage:
+                        stage[k] += st.seconds.get(k, 0.0)
+                    for k in counts:
+                        if k != "precull":
+                            counts[k] += getattr(st, k)
+                bar.update(min(mesh.n_cells, start + per))
         finally:
             bar.close()
         if ctx.GetError():
@@ -574,12 +603,16 @@ class Renderer:
                 "sorted": bool(setup.sort), "ordering": order_info,
                 "framebuffer": run.path.color_format, "batch_cells": int(opts.batch_cells),
                 "engine": opts.engine, "path_setup": path_info,
+                # culling before the vertex stage: "on", or why not (celproj.projection.precull)
+                "precull": run.precull,
                 "modelview": cam.modelview.tolist(), "projection": cam.projection.tolist(),
                 "viewport": list(cam.viewport),
             },
             # Camera.load reads this key: a --json output is a --camera file.
             "camera": cam.to_dict(),
             "counts": {"cells": int(mesh.n_cells), "front_faces": int(front),
+                       "back_faces": int(counts["culled"]),
+                       "culled_before_vertex_stage": int(counts["precull"]),
                        "vertices": int(counts["vertices"]), "fragments": int(counts["fragments"]),
                        "blended": int(counts["blended"]), "killed": int(counts["killed"]),
                        "clipped_triangles": int(counts["clipped"])},
@@ -738,6 +771,11 @@ def render(mesh=None, *, scalar: str | None = None, **kw) -> RenderResult:
     draw_observers : sequence, optional
         Draw observers (:mod:`gpuemu.pipeline.observers`) attached to the cell-projection
         paths' context (``celproj debug-pixel`` records a pixel's history with one).
+    precull : bool
+        Leave out of the draws the faces GL would cull without clipping them, decided with
+        GL's own facing test on the same bits before the vertex stage
+        (:mod:`celproj.projection.precull`; default True). The image and the counts of
+        culled faces are the same either way; the vertex program runs on half the vertices.
 
     Returns
     -------
