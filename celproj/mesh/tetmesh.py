@@ -27,6 +27,9 @@ __all__ = ["TetMesh", "MeshError", "MeshRepairWarning", "MeshQualityWarning",
            "TET_EDGES", "format_indices", "as_vtk_bounds", "as_corner_bounds", "VtkBounds"]
 
 #: The six edges of a tetrahedron as local vertex pairs.
+#: Cells per pass of the per-cell geometry (signed volumes, edge lengths): bounded temporaries.
+_CHUNK = 1 << 16
+
 TET_EDGES = np.array([[0, 1], [0, 2], [0, 3], [1, 2], [1, 3], [2, 3]], dtype=np.int64)
 
 
@@ -184,13 +187,23 @@ class TetMesh:
 
     def signed_volumes(self) -> np.ndarray:
         """``(n_cells,)`` float64: ``det[v1-v0, v2-v0, v3-v0] / 6`` (positive = positive orientation)."""
-        p = self.cell_points()
-        e1, e2, e3 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]
-        return np.einsum("ij,ij->i", e1, np.cross(e2, e3)) / 6.0
+        out = np.empty(self.n_cells)
+        for c0 in range(0, self.n_cells, _CHUNK):     # row by row: the temporaries stay small
+            p = self.points[self.cells[c0:c0 + _CHUNK]]
+            e1, e2, e3 = p[:, 1] - p[:, 0], p[:, 2] - p[:, 0], p[:, 3] - p[:, 0]
+            out[c0:c0 + _CHUNK] = np.einsum("ij,ij->i", e1, np.cross(e2, e3)) / 6.0
+        return out
 
     def edge_lengths(self) -> np.ndarray:
         """``(n_cells, 6)`` float64: lengths of the edges :data:`TET_EDGES` of every cell."""
-        p = self.cell_points()
+        out = np.empty((self.n_cells, 6))
+        for c0 in range(0, self.n_cells, _CHUNK):
+            out[c0:c0 + _CHUNK] = self._edge_lengths(c0)
+        return out
+
+    def _edge_lengths(self, c0: int) -> np.ndarray:
+        """:meth:`edge_lengths` of the cells ``c0 .. c0 + _CHUNK``."""
+        p = self.points[self.cells[c0:c0 + _CHUNK]]
         d = p[:, TET_EDGES[:, 1]] - p[:, TET_EDGES[:, 0]]
         d *= d
         return np.sqrt(d[..., 0] + d[..., 1] + d[..., 2])
@@ -198,7 +211,10 @@ class TetMesh:
     def max_edge_lengths(self) -> np.ndarray:
         """``(n_cells,)`` float64: the longest edge of each cell (the slides' per-tet ``scale``)."""
         if "max_edge" not in self._cache:
-            self._cache["max_edge"] = self.edge_lengths().max(axis=1)
+            out = np.empty(self.n_cells)
+            for c0 in range(0, self.n_cells, _CHUNK):
+                out[c0:c0 + _CHUNK] = self._edge_lengths(c0).max(axis=1)
+            self._cache["max_edge"] = out
         return self._cache["max_edge"]
 
     def max_edge_length(self) -> float:

@@ -42,9 +42,11 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from gpuemu.runtime import jit
+
 from ..mesh.tetmesh import TetMesh
 
-__all__ = ["CellProjectionArrays", "build_arrays", "recentre_origin", "recentre_mode",
+__all__ = ["CellProjectionArrays", "CellTable", "build_table", "build_arrays", "recentre_origin", "recentre_mode",
            "translation", "check_float32_range",
            "VERTICES_PER_CELL", "RECENTRE_BITS", "FLOAT32_LIMIT"]
 
@@ -187,6 +189,230 @@ class CellProjectionArrays:
         return self.face_normal @ v > 0.0
 
 
+@dataclass(eq=False)
+class CellTable:
+    """The view-independent data of every cell, from which :meth:`arrays` expands the vertex
+    arrays of any cells and faces (all of them: :func:`build_arrays`; a batch of cells per
+    draw: the renderer, so that the 12-vertex arrays of a large mesh never exist at once).
+
+    Every value is the float32 the arrays hold, so an expansion is a gather: the arrays of a
+    batch are bit for bit the rows of the arrays of the whole mesh.
+
+    Attributes
+    ----------
+    points : float32 (n_points, 3)
+        Mesh points relative to ``origin`` (``position[:, :3]``).
+    point_scalar : float32 (n_points,)
+        The mapped scalar (``color[:, 3]``).
+    cells : int (n_cells, 4)
+        The mesh's cells (not copied).
+    flipped : bool (n_cells,)
+        Negatively oriented cells, whose faces are wound with their last two vertices swapped.
+    plane : float32 (n_cells, 4, 3)
+        Per local vertex ``k``: ``(nx, ny, a)`` of the plane of the face opposite ``k``, with
+        ``nz >= 0`` (``texcoord[:, :2]``, ``position[:, 3]``).
+    gradient : float32 (n_cells, 3)
+        ``color[:, :3]``.
+    scale : float32 (n_cells,)
+        The longest edge of each cell (``texcoord[:, 3]``).
+    face_normal, scalar_range, max_scale, origin
+        As :class:`CellProjectionArrays`.
+    faces : int64 (4, 3)
+        The local vertices of each face (the connectivity's convention).
+    """
+
+    points: np.ndarray
+    point_scalar: np.ndarray
+    cells: np.ndarray
+    flipped: np.ndarray
+    plane: np.ndarray
+    gradient: np.ndarray
+    scale: np.ndarray
+    face_normal: np.ndarray
+    scalar_range: tuple
+    max_scale: float
+    origin: np.ndarray
+    faces: np.ndarray
+    _edge_normals: np.ndarray | None = None
+
+    @property
+    def n_cells(self) -> int:
+        return int(self.cells.shape[0])
+
+    def nbytes(self) -> int:
+        """Bytes of the arrays the table holds itself (not the mesh's cells and normals)."""
+        return sum(int(a.nbytes) for a in (self.points, self.point_scalar, self.flipped,
+                                           self.plane, self.gradient, self.scale))
+
+    def edge_normals(self) -> np.ndarray:
+        """float32 (n_cells, 4, 3): per local vertex ``k`` the outward unit normal of the face
+        opposite ``k`` (cached), the values the edge fix's attributes 9-11 carry
+        (:func:`celproj.projection.edges.outward_normals`: the same float64 operations on the
+        same float32 values)."""
+        if self._edge_normals is None:
+            out = np.empty((self.n_cells, 4, 3), np.float32)
+            step = 1 << 16
+            for c0 in range(0, self.n_cells, step):
+                pl = self.plane[c0:c0 + step].astype(np.float64)
+                pos = self.points[self.cells[c0:c0 + step]].astype(np.float64)   # (b, 4, 3)
+                nx, ny = pl[..., 0], pl[..., 1]
+                nz = np.sqrt(np.maximum(1.0 - nx * nx - ny * ny, 0.0))
+                n = np.stack([nx, ny, nz], axis=-1)
+                side = n[..., 0] * pos[..., 0] + n[..., 1] * pos[..., 1] \
+                    + n[..., 2] * pos[..., 2] - pl[..., 2]
+                out[c0:c0 + step] = np.where((side > 0)[..., None], -n, n)
+            self._edge_normals = out
+        return self._edge_normals
+
+    def edge_fix_arrays(self, cells, faces) -> dict:
+        """The edge fix's attributes 9-11 (:func:`celproj.projection.edges.edge_fix_attributes`)
+        of the vertices :meth:`arrays` gives for ``cells`` and ``faces``: int -> float32 (V, 4)."""
+        cells = np.asarray(cells, np.int64)
+        keep = np.ascontiguousarray(faces, np.bool_).reshape(cells.size, 4)
+        m = 3 * int(np.count_nonzero(keep))
+        out = np.zeros((3, m, 4), np.float32)
+        _expand_edges(cells, keep, self.flipped, self.faces, self.edge_normals(), out)
+        return {9 + j: out[j] for j in range(3)}
+
+    def local(self, cells) -> np.ndarray:
+        """int64 (B, 4, 3): the local vertex of each face vertex of ``cells``."""
+        flip = self.flipped[cells]
+        loc = np.broadcast_to(self.faces, (flip.shape[0], 4, 3)).copy()
+        loc[flip] = loc[flip][:, :, [0, 2, 1]]
+        return loc
+
+    def face_points(self, cells) -> np.ndarray:
+        """int (B, 4, 3): the mesh point of each vertex of each face of ``cells``."""
+        cells = np.asarray(cells, np.int64)
+        return self.cells[cells[:, None, None], self.local(cells)]
+
+    def arrays(self, cells=None, faces=None) -> "CellProjectionArrays":
+        """The vertex arrays of ``cells`` (default all, in mesh order), and of each only the
+        faces where ``faces`` (bool (B, 4)) is True, triangle after triangle.
+
+        ``n_cells``, ``face_normal`` and :meth:`CellProjectionArrays.indices` of the result
+        describe whole cells, so they hold only where ``faces`` is None."""
+        every = cells is None
+        cells = np.arange(self.n_cells, dtype=np.int64) if every else \
+            np.asarray(cells, np.int64)
+        keep = np.ones((cells.size, 4), np.bool_) if faces is None else \
+            np.ascontiguousarray(faces, np.bool_).reshape(cells.size, 4)
+        m = 3 * int(np.count_nonzero(keep))
+        position = np.empty((m, 4), np.float32)
+        color = np.empty((m, 4), np.float32)
+        texcoord = np.empty((m, 4), np.float32)
+        vcell = np.empty(m, np.int64)
+        glob = np.empty(m, np.int64)
+        _expand(cells, keep, self.cells, self.flipped, self.faces, self.points,
+                self.point_scalar, self.plane, self.gradient, self.scale,
+                position, color, texcoord, vcell, glob)
+        whole = faces is None
+        return CellProjectionArrays(
+            position, color, texcoord, vcell,
+            self.face_normal if every else
+            (self.face_normal[cells] if whole else self.face_normal[:0]),
+            self.scalar_range, self.max_scale, self.origin, self.points,
+            glob.reshape(-1, 4, 3).astype(np.int32) if whole else None)
+
+
+@jit(fastmath=False, nogil=True)
+def _expand(cells, keep, mesh_cells, flipped, faces, points, point_scalar, plane, gradient,
+            scale, position, color, texcoord, vcell, glob):
+    """The rows of :meth:`CellTable.arrays`: float32 values copied, nothing computed."""
+    v = 0
+    for b in range(cells.shape[0]):
+        t = cells[b]
+        for f in range(4):
+            if not keep[b, f]:
+                continue
+            for j in range(3):
+                jj = j
+                if flipped[t] and j > 0:
+                    jj = 3 - j                      # (0, 1, 2) -> (0, 2, 1)
+                k = faces[f, jj]                    # local vertex: the plane opposite it
+                p = mesh_cells[t, k]
+                position[v, 0] = points[p, 0]
+                position[v, 1] = points[p, 1]
+                position[v, 2] = points[p, 2]
+                position[v, 3] = plane[t, k, 2]
+                color[v, 0] = gradient[t, 0]
+                color[v, 1] = gradient[t, 1]
+                color[v, 2] = gradient[t, 2]
+                color[v, 3] = point_scalar[p]
+                texcoord[v, 0] = plane[t, k, 0]
+                texcoord[v, 1] = plane[t, k, 1]
+                texcoord[v, 2] = np.float32(j)
+                texcoord[v, 3] = scale[t]
+                vcell[v] = t
+                glob[v] = p
+                v += 1
+
+
+@jit(fastmath=False, nogil=True)
+def _expand_edges(cells, keep, flipped, faces, normals, out):
+    """Attribute ``9 + j`` of every vertex of a triangle: the outward normal of the face
+    opposite its vertex ``j`` (w = 0)."""
+    v = 0
+    for b in range(cells.shape[0]):
+        t = cells[b]
+        for f in range(4):
+            if not keep[b, f]:
+                continue
+            for j in range(3):
+                jj = j
+                if flipped[t] and j > 0:
+                    jj = 3 - j
+                k = faces[f, jj]
+                for r in range(3):
+                    for c in range(3):
+                        out[j, v + r, c] = normals[t, k, c]
+            v += 3
+
+
+def build_table(mesh: TetMesh, scalar_range=None, recentre="auto") -> CellTable:
+    """The :class:`CellTable` of ``mesh`` (parameters as :func:`build_arrays`).
+
+    Raises
+    ------
+    ValueError
+        The mesh does not fit float32 (:func:`check_float32_range`).
+    """
+    origin = recentre_origin(mesh.bounds, recentre)
+    check_float32_range(mesh, origin)
+    conn = mesh.connectivity("standard")
+    lo, hi = mesh.scalar_range if scalar_range is None else map(float, scalar_range)
+    span = hi - lo
+    inv = 1.0 / span if span > 0 else 0.0
+    n = mesh.n_cells
+    # Face k is opposite local vertex k (standard convention): the plane opposite a
+    # triangle's vertex with local index j is face j. Stored with nz >= 0 ((n, a) and
+    # (-n, -a) are the same plane).
+    plane = np.empty((n, 4, 3), np.float32)
+    step = 1 << 16
+    for c0 in range(0, n, step):
+        nrm = conn.normals[c0:c0 + step]
+        off = conn.offsets[c0:c0 + step]
+        flip = nrm[..., 2] < 0
+        nrm = np.where(flip[..., None], -nrm, nrm)
+        off = np.where(flip, -off, off)
+        if np.any(origin):
+            # the plane n . x = a is n . (x - o) = a - n . o in the arrays' coordinates
+            off = off - nrm @ origin
+        plane[c0:c0 + step, :, :2] = nrm[..., :2]
+        plane[c0:c0 + step, :, 2] = off
+    return CellTable(
+        points=(mesh.points - origin).astype(np.float32),
+        point_scalar=((mesh.scalars - lo) * inv).astype(np.float32),
+        cells=mesh.cells, flipped=mesh.signed_volumes() < 0, plane=plane,
+        gradient=(conn.gradient * inv).astype(np.float32),
+        scale=mesh.max_edge_lengths().astype(np.float32),
+        face_normal=conn.normals, scalar_range=(lo, hi),
+        # the mesh's longest edge (the same number for a TetMesh; a sort-last brick answers
+        # with the whole mesh's, so its table's length axis is the whole mesh's)
+        max_scale=mesh.max_edge_length() if n else 0.0,
+        origin=origin, faces=np.asarray(conn.face_vertices, np.int64))
+
+
 def build_arrays(mesh: TetMesh, scalar_range=None, recentre="auto") -> CellProjectionArrays:
     """Build the vertex arrays of ``mesh`` (see the module docstring).
 
@@ -202,67 +428,14 @@ def build_arrays(mesh: TetMesh, scalar_range=None, recentre="auto") -> CellProje
     Returns
     -------
     CellProjectionArrays
+        :meth:`CellTable.arrays` of :func:`build_table` for every cell.
 
     Raises
     ------
     ValueError
         The mesh does not fit float32 (:func:`check_float32_range`).
     """
-    origin = recentre_origin(mesh.bounds, recentre)
-    check_float32_range(mesh, origin)
-    conn = mesh.connectivity("standard")
-    lo, hi = mesh.scalar_range if scalar_range is None else map(float, scalar_range)
-    span = hi - lo
-    inv = 1.0 / span if span > 0 else 0.0
-
-    n = mesh.n_cells
-    faces = conn.face_vertices                           # (4, 3) local vertices of face f
-    # Wind each triangle counter-clockwise seen from outside (negatively oriented cells flip).
-    local = np.broadcast_to(faces, (n, 4, 3)).copy()
-    neg = mesh.signed_volumes() < 0
-    local[neg] = local[neg][:, :, [0, 2, 1]]
-    rows = np.arange(n)[:, None, None]
-    glob = mesh.cells[rows, local]                       # (n, 4, 3) global vertex ids
-    # Standard convention: face k is opposite local vertex k, so the plane opposite the
-    # triangle's vertex with local index j is face j.
-    opp_n = conn.normals[rows, local]                    # (n, 4, 3, 3)
-    opp_a = conn.offsets[rows, local]                    # (n, 4, 3)
-    flip = opp_n[..., 2] < 0
-    opp_n = np.where(flip[..., None], -opp_n, opp_n)
-    opp_a = np.where(flip, -opp_a, opp_a)
-
-    if np.any(origin):
-        # the plane n . x = a is n . (x - o) = a - n . o in the arrays' coordinates
-        opp_a = opp_a - opp_n @ origin
-    scale = mesh.max_edge_lengths()                      # (n,)
-    s = (mesh.scalars[glob] - lo) * inv                  # (n, 4, 3)
-    g = conn.gradient * inv                              # (n, 3)
-
-    m = n * VERTICES_PER_CELL
-    position = np.empty((n, 4, 3, 4), np.float64)
-    position[..., :3] = mesh.points[glob] - origin
-    position[..., 3] = opp_a
-    color = np.empty((n, 4, 3, 4), np.float64)
-    color[..., :3] = g[:, None, None, :]
-    color[..., 3] = s
-    texcoord = np.empty((n, 4, 3, 4), np.float64)
-    texcoord[..., :2] = opp_n[..., :2]
-    texcoord[..., 2] = np.arange(3)[None, None, :]
-    texcoord[..., 3] = scale[:, None, None]
-    return CellProjectionArrays(
-        position.reshape(m, 4).astype(np.float32),
-        color.reshape(m, 4).astype(np.float32),
-        texcoord.reshape(m, 4).astype(np.float32),
-        np.repeat(np.arange(n, dtype=np.int64), VERTICES_PER_CELL),
-        conn.normals,
-        (lo, hi),
-        # the mesh's longest edge (the same number for a TetMesh; a sort-last brick answers
-        # with the whole mesh's, so its table's length axis is the whole mesh's)
-        mesh.max_edge_length() if n else 0.0,
-        origin,
-        (mesh.points - origin).astype(np.float32),
-        glob.astype(np.int32),
-    )
+    return build_table(mesh, scalar_range, recentre).arrays()
 
 
 def program_parameters(camera, thickness_range: float, invalid: float = 1000.0,

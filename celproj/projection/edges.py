@@ -223,7 +223,9 @@ def outward_normals(arrays) -> np.ndarray:
     nx, ny = tc[..., 0], tc[..., 1]
     nz = np.sqrt(np.maximum(1.0 - nx * nx - ny * ny, 0.0))
     n = np.stack([nx, ny, nz], axis=-1)                       # (tri, j, 3)
-    side = np.einsum("tjk,tjk->tj", n, pos[..., :3]) - pos[..., 3]
+    # n . w - a, one product after the other (CellTable.edge_normals: the same operations)
+    side = n[..., 0] * pos[..., 0] + n[..., 1] * pos[..., 1] + n[..., 2] * pos[..., 2] \
+        - pos[..., 3]
     return np.where((side > 0)[..., None], -n, n)
 
 

@@ -25,7 +25,7 @@ stage"):
    ``g w +- y``, ``w +- z`` with the context's guard band ``g``); a clipped triangle's facing
    is the area of its clipped polygon, and one wholly outside a plane is dropped (not
    culled). Only triangles wholly inside, by the same float32 distances
-   (``geometry._plane_distances``), are decided here; every other one (crossing or outside a
+   (:func:`inside_view_volume`), are decided here; every other one (crossing or outside a
    plane, behind the eye in perspective, NaN or infinite positions) is submitted and GL
    decides it, so perspective and orthographic cameras are the same case.
 3. **Facing.** For a triangle passed unchanged, GL computes the window coordinates per vertex
@@ -55,7 +55,7 @@ from gpuemu.pipeline import geometry
 from gpuemu.vp import ir
 from gpuemu.vp.interpreter import liveness, source_components
 
-__all__ = ["position_only", "FacingTest", "facing_test"]
+__all__ = ["position_only", "inside_view_volume", "FacingTest", "facing_test"]
 
 
 def position_only(program) -> str | None:
@@ -79,6 +79,23 @@ def position_only(program) -> str | None:
     return None
 
 
+def inside_view_volume(clip: np.ndarray, guard: float) -> np.ndarray:
+    """bool (V,): the vertices GL's clipping finds inside all six planes (GL 1.4 2.11:
+    ``-g w <= x, y <= g w``, ``-w <= z <= w`` with the guard-band factor ``g``), by the float32
+    operations of :func:`gpuemu.pipeline.geometry.clip_triangles`: ``g w`` rounded to float32
+    (``w`` itself when ``g = 1``), then ``g w + x`` and ``g w - x`` rounded, inside where
+    ``>= 0`` (a NaN is outside). tests/celproj/projection/test_precull.py checks it against the
+    pipeline's distances."""
+    clip = np.asarray(clip, np.float32)
+    w = clip[:, 3]
+    gw = w * np.float32(guard) if guard != 1.0 else w
+    ok = np.ones(clip.shape[0], bool)
+    for a in range(3):
+        b = gw if a < 2 else w
+        ok &= (b + clip[:, a] >= 0) & (b - clip[:, a] >= 0)
+    return ok
+
+
 class FacingTest:
     """GL's culling of a context's current state, per face, before the vertex stage.
 
@@ -90,8 +107,9 @@ class FacingTest:
         The bound program, the same text as loaded (:func:`position_only` holds).
     points : float32 (P, 3)
         The mesh points as the vertex arrays hold them (relative to the arrays' origin).
-    face_points : int (n_cells, 4, 3)
-        Each triangle's three points, in the arrays' vertex order.
+    face_points : callable
+        ``face_points(cells)``: int (B, 4, 3), each triangle's three points, in the arrays'
+        vertex order (:meth:`celproj.projection.attributes.CellTable.face_points`).
     """
 
     def __init__(self, ctx, program, points, face_points) -> None:
@@ -103,7 +121,7 @@ class FacingTest:
         clip = np.asarray(program.run({0: pos}, params, engine="numpy",
                                       outputs=["HPOS"])["HPOS"], np.float32)
         self.clip = clip
-        self.inside = (geometry._plane_distances(clip, ctx.guard_band) >= 0).all(axis=1)
+        self.inside = inside_view_volume(clip, ctx.guard_band)
         self.xw, self.yw, _, _ = geometry.window_transform(clip, ctx.viewport, ctx.depth_range)
         self.front_face = ctx.front_face
         self.cull_face = ctx.cull_face
@@ -112,7 +130,7 @@ class FacingTest:
     def submitted(self, cells) -> np.ndarray:
         """bool (len(cells), 4): the faces of ``cells`` to submit (all but those GL culls
         without clipping them)."""
-        fp = self.face_points[np.asarray(cells)].reshape(-1, 3)
+        fp = self.face_points(np.asarray(cells)).reshape(-1, 3)
         t = fp.shape[0]
         area2 = geometry.signed_area(self.xw, self.yw, fp)
         front = geometry.primitive_facing(area2, np.arange(t), t, self.front_face)
@@ -121,17 +139,16 @@ class FacingTest:
         return (alive | ~decided).reshape(-1, 4)
 
 
-def facing_test(ctx, program, arrays) -> tuple:
+def facing_test(ctx, program, table) -> tuple:
     """``(FacingTest, None)`` where the facing can be decided before the vertex stage for
-    ``ctx``'s state, else ``(None, why not)``."""
+    ``ctx``'s state, else ``(None, why not)``; ``table`` the
+    :class:`~celproj.projection.attributes.CellTable` the vertex arrays come from."""
     if gl.CULL_FACE not in ctx.enables:
         return None, "culling is off"
-    if getattr(arrays, "face_points", None) is None or getattr(arrays, "points", None) is None:
-        return None, "the vertex arrays carry no mesh point of each vertex"
     pm = ctx.polygon_mode
     if pm[gl.FRONT] != gl.FILL or pm[gl.BACK] != gl.FILL:
         return None, "polygon mode is not FILL"
     why = position_only(program)
     if why is not None:
         return None, why
-    return FacingTest(ctx, program, arrays.points, arrays.face_points), None
+    return FacingTest(ctx, program, table.points, table.face_points), None

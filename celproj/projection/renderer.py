@@ -8,17 +8,21 @@
 
 What happens (docs/cell_projection.md):
 
-1. **Once per mesh** (:class:`Renderer`): the view-independent vertex arrays
-   (:func:`celproj.projection.attributes.build_arrays`) -- per vertex of every face of every cell the
-   attributes of the slide "Vertex Attributes".
+1. **Once per mesh** (:class:`Renderer`): the view-independent cell table
+   (:func:`celproj.projection.attributes.build_table`, about 70 bytes per cell) from which the
+   vertex arrays of the slide "Vertex Attributes" are expanded, per vertex of every face of
+   every cell, for each draw's cells only (the whole mesh's 12-vertex arrays, 576 bytes per
+   cell and as many again for the edge fix, are built only for draw observers).
 2. **Once per render**: a :class:`gpuemu.Context`, the model's vertex program
    (``cellproj.vp``), ``TrackMatrixNV(MODELVIEW_PROJECTION_NV)`` and the view's program
    parameters (``c[12]`` towards the viewer, ``c[8]`` the invalid value and ``1/D``), the
    path's fragment stage and textures (:mod:`celproj.projection.paths`), the model's blend
    state (:mod:`celproj.projection.models`), back-face culling so only front faces of every cell remain.
-3. **Per view**: the cell order (only for non-commutative blending), then ``DrawElements``
-   of all cells' faces in batches of cells (batches only bound memory; fragments blend in
-   submission order either way).
+3. **Per view**: the cell order (only for non-commutative blending), then one draw per batch
+   of cells in that order, of the faces GL will not cull (:mod:`celproj.projection.precull`:
+   GL's facing test on the same bits, before the vertex stage). Batches only bound memory:
+   fragments blend in submission order either way, and the image is bit for bit that of one
+   draw of all faces.
 
 The options are checked first, all of them, by :func:`celproj.projection.options.validate_options`;
 :meth:`Renderer.render` then runs one method per step (context set-up, order, drawing,
@@ -42,7 +46,7 @@ from ..mesh.load import load_mesh
 from ..mesh.tetmesh import TetMesh
 from ..optics.transfer import DEFAULT_EXTINCTION, default_tf, load_tf
 from ..result import RenderResult
-from .attributes import build_arrays, program_parameters, translation
+from .attributes import build_table, program_parameters, translation
 from .camera import Camera
 from .models import ModelRequest, model_setup
 from .options import (ALL_PATHS, DEFAULT_BATCH_CELLS, DEFAULT_EDGE_FIX, DEFAULT_SIZE,
@@ -133,9 +137,11 @@ class _Run:
     forced: list                 # the force= parts that apply, in FORCEABLE order
     precision: str
     res: TableResources
-    arrays: object               # celproj.projection.attributes.CellProjectionArrays
+    table: object                # celproj.projection.attributes.CellTable
     thickness: float             # D, the longest edge: c[8].y = 1/D
     centred_length: bool         # the edge fix's texel-centred length axis is in use
+    s_range: tuple = (0.0, 1.0)  # the scalar mapping of the table
+    whole: bool = False          # the whole mesh's vertex arrays (else each draw's own)
     program_text: str = ""       # the vertex program as loaded (set by _context)
     precull: str = ""            # "on", or why the faces are culled in GL only (set by _draw)
 
@@ -170,6 +176,11 @@ class _Progress:
         if self.shown:
             sys.stderr.write("\n")
             sys.stderr.flush()
+
+
+def _EDGE_ATTRIBS():
+    from .edges import EDGE_FIX_ATTRIBS
+    return EDGE_FIX_ATTRIBS
 
 
 def _tf_settings(tf) -> dict:
@@ -208,22 +219,41 @@ class Renderer:
                  f"the mesh spans {span:.3g}, and its edge lengths underflow float64") +
                 "; nothing to render")
         self.load_seconds = time.perf_counter() - t0
+        self._tables: dict = {}
         self._arrays: dict = {}
+        #: Expand the vertex arrays per draw from the cell table (bounded memory; False: the
+        #: whole mesh's arrays, built once, as ``draw_observers`` always get them)
+        self.stream_arrays = True
         self._edge_attribs: dict = {}
         self.mesh_label = "default scene (combustion chamber)" if mesh is None else \
             (str(mesh) if isinstance(mesh, (str, bytes)) or hasattr(mesh, "__fspath__")
              else (self.mesh.name or "TetMesh"))
 
-    def arrays(self, s_range, recentre="auto"):
-        """The vertex arrays for the scalar mapping ``s_range`` (cached), relative to the origin
+    def table(self, s_range, recentre="auto"):
+        """The :class:`~celproj.projection.attributes.CellTable` for the scalar mapping
+        ``s_range`` (cached), relative to the origin
         :func:`celproj.projection.attributes.recentre_origin` picks with ``recentre``."""
         key = (float(s_range[0]), float(s_range[1]), str(recentre))
-        a = self._arrays.get(key)
-        if a is None:
+        t = self._tables.get(key)
+        if t is None:
             try:
-                a = build_arrays(self.mesh, key[:2], recentre=recentre)
+                t = build_table(self.mesh, key[:2], recentre=recentre)
             except ValueError as exc:
                 raise RenderError(str(exc)) from None
+            self._tables = {key: t}          # one mapping kept
+            self._arrays = {}
+            self._edge_attribs = {}
+        return t
+
+    def arrays(self, s_range, recentre="auto"):
+        """The whole mesh's vertex arrays for the scalar mapping ``s_range`` (cached; 12
+        vertices of 48 bytes per cell: a render builds them only with ``draw_observers`` or
+        ``stream_arrays = False``)."""
+        key = (float(s_range[0]), float(s_range[1]), str(recentre))
+        t = self.table(s_range, recentre)
+        a = self._arrays.get(key)
+        if a is None:
+            a = t.arrays()
             self._arrays = {key: a}          # one mapping kept: they are large
             self._edge_attribs = {}
         return a
@@ -236,6 +266,17 @@ class Renderer:
             a = edge_fix_attributes(arrays)
             self._edge_attribs = {id(arrays): a}
         return a
+
+    def _streams(self, arrays, edge_fix: bool) -> list:
+        """``(attribute, float32 (V, 4) or None)`` of the vertex arrays ``arrays`` (None: only
+        which attributes), the edge fix's 9-11 with ``edge_fix``."""
+        attrs = [0, 3, 8] + (sorted(_EDGE_ATTRIBS()) if edge_fix else [])
+        if arrays is None:
+            return [(a, None) for a in attrs]
+        out = [(0, arrays.position), (3, arrays.color), (8, arrays.texcoord)]
+        if edge_fix:
+            out += sorted(self.edge_fix_attributes(arrays).items())
+        return out
 
     def render(self, *, size=None, path: str = "geforce3", model: str = "ea",
                tf=None, iso=None, lights=None, view=DEFAULT_VIEW, zoom: float = 1.0,
@@ -348,8 +389,8 @@ class Renderer:
         n_l = opts.length_size
         probe = TableResources(nodes, opts.table_size, n_l, 1.0, opts.min_texture_size,
                                precision)
-        arrays = self.arrays(probe.s_range, opts.recentre)
-        D = float(arrays.max_scale)
+        table = self.table(probe.s_range, opts.recentre)
+        D = float(table.max_scale)
         # Both cards' 3D tables clamp at the first length texel centre (notes 1b): the fix maps
         # l/D onto texel-centred length nodes on the GeForce3 and the Radeon 8500 alike.
         centred_length = (opts.edge_fix and opts.path in ("geforce3", "radeon8500")
@@ -359,7 +400,8 @@ class Renderer:
                              force_3d="table_3d" in forced)
         times["arrays"] = time.perf_counter() - arrays_t0
         return _Run(path=get_path(opts.path), forced=forced, precision=precision, res=res,
-                    arrays=arrays, thickness=D, centred_length=centred_length)
+                    table=table, thickness=D, centred_length=centred_length,
+                    s_range=probe.s_range)
 
     def _context(self, opts: RenderOptions, setup, run: "_Run"):
         """A :class:`gpuemu.Context` with the render's whole state: the vertex program (edge
@@ -369,7 +411,7 @@ class Renderer:
         invalid ray parameter ``c[8].x``."""
         from gpuemu import Context
 
-        cam, pth, forced, arrays = opts.camera, run.path, run.forced, run.arrays
+        cam, pth, forced, arrays = opts.camera, run.path, run.forced, run.table
         depth_on = bool(setup.depth_test) or "depth_buffer" in forced
         ctx = Context(opts.width, opts.height, color=pth.color_format, depth=depth_on,
                       engine=opts.engine)
@@ -427,11 +469,13 @@ class Renderer:
             ctx.ProgramParameter4fvNV(gl.VERTEX_PROGRAM_NV, i, params[i])
         for i, v in {**edge_params, **setup.parameters}.items():
             ctx.ProgramParameter4fvNV(gl.VERTEX_PROGRAM_NV, int(i), np.asarray(v, np.float32))
-        streams = [(0, arrays.position), (3, arrays.color), (8, arrays.texcoord)]
-        if opts.edge_fix:
-            streams += sorted(self.edge_fix_attributes(arrays).items())
+        # the vertex arrays: the whole mesh's once here, or each draw's own (_draw)
+        run.whole = bool(opts.draw_observers) or not self.stream_arrays
+        streams = self._streams(self.arrays(run.s_range, opts.recentre) if run.whole else
+                                None, opts.edge_fix)
         for attr, arr in streams:
-            ctx.VertexAttribPointerNV(attr, 4, gl.FLOAT, 0, arr)
+            if arr is not None:
+                ctx.VertexAttribPointerNV(attr, 4, gl.FLOAT, 0, arr)
             ctx.EnableClientState(gl.VERTEX_ATTRIB_ARRAY0_NV + attr)
         # the plugged stages' own (staged) kernels: Numba's behind the fused engine
         if perspective and opts.path == "float":
@@ -502,14 +546,20 @@ class Renderer:
         return order, order_info
 
     def _draw(self, ctx, opts: RenderOptions, run: "_Run", order, times: dict) -> dict:
-        """``DrawElements`` of every cell's faces in ``order``, ``batch_cells`` cells at a time;
-        the pipeline's counts summed over the draws, its phase times into ``times``.
+        """The cells' faces in ``order``, ``batch_cells`` cells per draw; the pipeline's counts
+        summed over the draws, its phase times into ``times``.
 
-        With ``opts.precull`` the faces GL would cull without clipping them are left out of
-        the elements (:mod:`celproj.projection.precull`, the same test on the same bits):
-        the vertex stage runs on the others only, the image is the same, and the counts say
-        what GL would have counted (``culled`` includes the faces left out, ``precull``
-        how many)."""
+        Each draw's vertex arrays are expanded from the cell table for its cells only
+        (:meth:`~celproj.projection.attributes.CellTable.arrays`, ``DrawArrays``), so memory
+        is bounded by the batch; with ``run.whole`` (draw observers, ``stream_arrays =
+        False``) the whole mesh's arrays are bound once and each draw is ``DrawElements``
+        of its cells' vertices (the element values name cell and face for ``debug-pixel``).
+        The arrays and the fragments are the same either way, in the same order.
+
+        With ``opts.precull`` the faces GL would cull without clipping them are left out
+        (:mod:`celproj.projection.precull`, the same test on the same bits): the vertex stage
+        runs on the others only, the image is the same, and the counts say what GL would have
+        counted (``culled`` includes the faces left out, ``precull`` how many)."""
         mesh = self.mesh
         t0 = time.perf_counter()
         test, why = None, "off (precull=False)"
@@ -517,7 +567,7 @@ class Renderer:
             from gpuemu import vp
 
             from .precull import facing_test
-            test, why = facing_test(ctx, vp.assemble(run.program_text), run.arrays)
+            test, why = facing_test(ctx, vp.assemble(run.program_text), run.table)
         run.precull = "on" if test is not None else why
         bar = _Progress(mesh.n_cells, opts.progress)
         order = np.asarray(order, np.int64)
@@ -530,17 +580,34 @@ class Renderer:
         try:
             for start in range(0, order.size, per):
                 cells = order[start:start + per]
-                idx = (cells.astype(np.uint32)[:, None] * np.uint32(12) + ar12)
+                keep = None
                 if test is not None:
                     keep = test.submitted(cells)                       # (B, 4)
                     left = int(keep.size - np.count_nonzero(keep))
                     counts["precull"] += left
                     counts["primitives"] += left
                     counts["culled"] += left
-                    idx = idx.reshape(-1, 4, 3)[keep]
-                idx = idx.reshape(-1)
+                if run.whole:
+                    idx = (cells.astype(np.uint32)[:, None] * np.uint32(12) + ar12)
+                    if keep is not None:
+                        idx = idx.reshape(-1, 4, 3)[keep]
+                    idx = idx.reshape(-1)
+                    if idx.size:
+                        ctx.DrawElements(gl.TRIANGLES, idx.size, gl.UNSIGNED_INT, idx)
+                else:
+                    faces = keep if keep is not None else np.ones((cells.size, 4), bool)
+                    arrays = run.table.arrays(cells, faces)
+                    idx = arrays.cell
+                    if idx.size:
+                        streams = [(0, arrays.position), (3, arrays.color),
+                                   (8, arrays.texcoord)]
+                        if opts.edge_fix:
+                            streams += sorted(run.table.edge_fix_arrays(cells, faces).items())
+                        for attr, arr in streams:
+                            ctx.VertexAttribPointerNV(attr, 4, gl.FLOAT, 0, arr)
+                        ctx.DrawArrays(gl.TRIANGLES, 0, idx.size)
+                    del arrays
                 if idx.size:
-                    ctx.DrawElements(gl.TRIANGLES, idx.size, gl.UNSIGNED_INT, idx)
                     st = ctx.last_draw
                     for k in stage:
                         stage[k] += st.seconds.get(k, 0.0)
@@ -599,9 +666,10 @@ class Renderer:
                 "alpha_test": None if setup.alpha_test is None else
                 [gl.name(setup.alpha_test[0]), float(setup.alpha_test[1])],
                 "edge_fix": "on" if opts.edge_fix else "off",
-                "recentre": opts.recentre, "origin": [float(v) for v in run.arrays.origin],
+                "recentre": opts.recentre, "origin": [float(v) for v in run.table.origin],
                 "sorted": bool(setup.sort), "ordering": order_info,
                 "framebuffer": run.path.color_format, "batch_cells": int(opts.batch_cells),
+                "vertex_arrays": "whole mesh" if run.whole else "per draw",
                 "engine": opts.engine, "path_setup": path_info,
                 # culling before the vertex stage: "on", or why not (celproj.projection.precull)
                 "precull": run.precull,

@@ -132,3 +132,20 @@ def test_the_test_is_the_vertex_programs_position():
     only = prog.run({0: np.c_[pos[:, :3], np.full(64, 7.0, np.float32)]}, c, engine="numpy",
                     outputs=["HPOS"])["HPOS"]
     assert np.array_equal(full.view(np.uint32), only.view(np.uint32))
+
+
+@pytest.mark.parametrize("guard", [1.0, 16.0, 3.0])
+def test_inside_is_the_pipelines_clip_test(guard):
+    from gpuemu.pipeline import geometry
+    from celproj.projection.precull import inside_view_volume
+    rng = np.random.default_rng(int(guard))
+    w = rng.choice([-1.0, 0.0, 1e-30, 0.5, 1.0, 2.0], 4000)
+    xyz = rng.choice([-1, 1], (4000, 3)) * w[:, None] * rng.choice(
+        [0.0, 0.999999, 1.0, 1.0000001, guard, guard * 1.0000001, 0.5, 2 * guard], (4000, 3))
+    clip = np.c_[xyz, w].astype(np.float32)
+    clip[::97, 0] = np.nan
+    clip[::89, 3] = np.inf
+    want = (geometry._plane_distances(clip, guard) >= 0).all(axis=1)
+    got = inside_view_volume(clip, guard)
+    assert np.array_equal(got, want)
+    assert want.any() and not want.all()

@@ -172,8 +172,16 @@ def test_view_independent_arrays_are_built_once(small_box):
     arrays = r.arrays(a.stats["settings"]["scalar_mapping"])
     b = r.render(size=(24, 24), view=(100, 40), path="float")
     assert r.arrays(b.stats["settings"]["scalar_mapping"]) is arrays
+    table = r.table(a.stats["settings"]["scalar_mapping"])
+    r.render(size=(24, 24), view=(200, -40), path="float")
+    assert r.table(b.stats["settings"]["scalar_mapping"]) is table
     assert not np.array_equal(a.pixels, b.pixels)
-    assert a.stats["counts"]["vertices"] == 12 * small_box.n_cells
+    # the back faces are culled before the vertex stage: 3 vertices less per face
+    c = a.stats["counts"]
+    assert c["vertices"] == 12 * small_box.n_cells - 3 * c["culled_before_vertex_stage"]
+    assert c["culled_before_vertex_stage"] == c["back_faces"] > 0
+    off = r.render(size=(24, 24), view=(10, 10), path="float", precull=False)
+    assert off.stats["counts"]["vertices"] == 12 * small_box.n_cells
 
 
 def test_image_is_top_to_bottom_pixels_are_gl_order(tet):
@@ -203,7 +211,8 @@ def test_stats_and_what_is_left_out(small_box):
     assert mip.stats["settings"]["blend"] == "MAX"
     assert ea.stats["settings"]["blend"] == "FUNC_ADD(ONE, ONE_MINUS_SRC_ALPHA)"
     c = s["counts"]
-    assert c["cells"] == small_box.n_cells and c["vertices"] == 12 * small_box.n_cells
+    assert c["cells"] == small_box.n_cells
+    assert c["vertices"] == 3 * c["front_faces"] and c["back_faces"] == c["front_faces"]
     # front faces: the faces whose outward normal points to the viewer (float64 here)
     towards = ea.camera.towards_viewer()
     P = small_box.points[small_box.cells]
