@@ -15,6 +15,10 @@ Per vertex ``w_j`` (``idx = j``) of face ``F`` of tetrahedron ``T``:
   ``nz >= 0`` (``(n, a)`` and ``(-n, -a)`` are the same plane, and the ray parameter does not
   depend on the choice; programs/weiler2002/README.md), and the maximum edge length of ``T``.
 
+The arrays are expanded from a :class:`CellTable` (:func:`build_table`): the float32 values
+they hold, per mesh point and per cell, about 70 bytes a cell where the arrays take 576; the
+renderer expands each draw's cells only, :func:`build_arrays` every cell.
+
 Scalars are mapped to the pre-integration table's [0, 1] range by ``(s - lo) / (hi - lo)``
 (and the gradient by ``1 / (hi - lo)``).
 

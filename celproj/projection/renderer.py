@@ -809,7 +809,7 @@ def render(mesh=None, *, scalar: str | None = None, **kw) -> RenderResult:
     precision : {"hardware", "float"}, optional
         Combiner / ATI register precision; default "hardware" except on the float path.
     batch_cells : int
-        Cells per DrawElements call (bounds memory only).
+        Cells per draw (bounds memory only: each draw's vertex arrays are its own cells').
     ordering : {"auto", "mpvo", "mpvonc", "centroid"}
     progress : bool or None
         Progress bar on stderr; None: only on a terminal.
