@@ -158,12 +158,6 @@ class CellProjectionArrays:
     origin : float64 (3,)
         What ``position`` (and the plane offsets) are relative to (:func:`recentre_origin`);
         model coordinates are ``position[:, :3] + origin``.
-    points : float32 (n_points, 3), optional
-        The mesh points as ``position`` holds them (relative to ``origin``).
-    face_points : int32 (n_cells, 4, 3), optional
-        The point of each vertex: vertex ``12 t + 3 f + j`` is point ``face_points[t, f, j]``
-        (the culling before the vertex stage, :mod:`celproj.projection.precull`, evaluates
-        the position per point).
     """
 
     position: np.ndarray
@@ -174,8 +168,6 @@ class CellProjectionArrays:
     scalar_range: tuple
     max_scale: float
     origin: np.ndarray = field(default_factory=lambda: np.zeros(3))
-    points: np.ndarray | None = None
-    face_points: np.ndarray | None = None
 
     @property
     def n_cells(self) -> int:
@@ -306,22 +298,20 @@ class CellTable:
         color = np.empty((m, 4), np.float32)
         texcoord = np.empty((m, 4), np.float32)
         vcell = np.empty(m, np.int64)
-        glob = np.empty(m, np.int64)
         _expand(cells, keep, self.cells, self.flipped, self.faces, self.points,
                 self.point_scalar, self.plane, self.gradient, self.scale,
-                position, color, texcoord, vcell, glob)
+                position, color, texcoord, vcell)
         whole = faces is None
         return CellProjectionArrays(
             position, color, texcoord, vcell,
             self.face_normal if every else
             (self.face_normal[cells] if whole else self.face_normal[:0]),
-            self.scalar_range, self.max_scale, self.origin, self.points,
-            glob.reshape(-1, 4, 3).astype(np.int32) if whole else None)
+            self.scalar_range, self.max_scale, self.origin)
 
 
 @jit(fastmath=False, nogil=True)
 def _expand(cells, keep, mesh_cells, flipped, faces, points, point_scalar, plane, gradient,
-            scale, position, color, texcoord, vcell, glob):
+            scale, position, color, texcoord, vcell):
     """The rows of :meth:`CellTable.arrays`: float32 values copied, nothing computed."""
     v = 0
     for b in range(cells.shape[0]):
@@ -348,7 +338,6 @@ def _expand(cells, keep, mesh_cells, flipped, faces, points, point_scalar, plane
                 texcoord[v, 2] = np.float32(j)
                 texcoord[v, 3] = scale[t]
                 vcell[v] = t
-                glob[v] = p
                 v += 1
 
 

@@ -178,7 +178,7 @@ class _Progress:
             sys.stderr.flush()
 
 
-def _EDGE_ATTRIBS():
+def _edge_attribs():
     from .edges import EDGE_FIX_ATTRIBS
     return EDGE_FIX_ATTRIBS
 
@@ -270,7 +270,7 @@ class Renderer:
     def _streams(self, arrays, edge_fix: bool) -> list:
         """``(attribute, float32 (V, 4) or None)`` of the vertex arrays ``arrays`` (None: only
         which attributes), the edge fix's 9-11 with ``edge_fix``."""
-        attrs = [0, 3, 8] + (sorted(_EDGE_ATTRIBS()) if edge_fix else [])
+        attrs = [0, 3, 8] + (sorted(_edge_attribs()) if edge_fix else [])
         if arrays is None:
             return [(a, None) for a in attrs]
         out = [(0, arrays.position), (3, arrays.color), (8, arrays.texcoord)]
