@@ -316,6 +316,7 @@ def _measure(n: int, repeat: int) -> dict:
     # the kernel alone into outputs written before (no page faults of fresh memory)
     rec_in = [vp.compiler.records(attribs[i]) for i in kernel.attribs]
     rec_out = [np.zeros(n, vp.compiler.RECORD) for _ in kernel.outputs]
+    table, z = kernel.tables(c)
     best: dict = {}
     held: dict = {}
 
@@ -332,7 +333,7 @@ def _measure(n: int, repeat: int) -> dict:
         _timed(keep("hand", lambda: _hand_call(hand_rules, inputs, c, n)), repeat, best, "hand")
         _timed(keep("bare", lambda: _hand_call(hand_bare, inputs, c, n)), repeat, best, "bare")
         _timed(keep("kernel", lambda: kernel(attribs, c, n)), repeat, best, "kernel")
-        _timed(lambda: kernel.func(np.uint64(n), c, *rec_in, *rec_out), repeat, best, "warm")
+        _timed(lambda: kernel.func(np.uint64(n), table, z, *rec_in, *rec_out), repeat, best, "warm")
     best["n"] = n
     best["ratios"] = {
         "engine/hand": best["engine"][1] / best["hand"][1],

@@ -48,10 +48,13 @@ from .._elementwise import (as_f32, as_f64, as_i32, as_i64, element, f32, f64, s
 __all__ = [
     "FLT_MIN", "FLT_MAX", "NAN", "INF", "ZERO", "ONE", "LIT_POWER_MAX", "RCC_MAX", "RCC_MIN",
     "ARL_MIN", "ARL_MAX", "ROUNDINGS", "EXP_COEFFS", "LOG_COEFFS",
-    "canon", "flush", "flush_denormals", "check_rounding",
-    "fadd_n", "fmul_n", "fadd_z", "fmul_z", "rcp", "rsq", "rcc", "vmin", "vmax", "slt", "sge",
+    "canon", "nan_canon", "flush", "flush_denormals", "check_rounding",
+    "fadd_n", "fmul_n", "fadd_z", "fmul_z", "rcp", "rsq", "rcc",
+    "fadd_n_raw", "fmul_n_raw", "fadd_z_raw", "fmul_z_raw", "rcp_raw", "rsq_raw",
+    "fmul_n_rawm", "fmul_z_rawm", "nonzero_mask", "vmin", "vmax", "slt", "sge",
     "absolute", "neg", "arl", "exp_appx", "log_appx", "exp3", "log3", "lit_y", "lit_z",
     "Src", "Const", "Call", "Operation", "TABLE", "ARITHMETIC", "CONSTANTS", "ELEMENTS",
+    "RAW", "MASKED", "PAYLOAD_BLIND", "SELECTIONS", "CANONICAL_RESULTS", "KERNEL_ELEMENTS",
     "evaluate", "source_components", "terms_for",
 ]
 
@@ -95,6 +98,7 @@ _MANT_BITS = I32(0x007FFFFF)
 _ONE_BITS = I32(0x3F800000)
 _IZERO = I32(0)
 _IONE = I32(1)
+_IMINUS1 = I32(-1)
 
 # APPX(y) ~ 2^y on [0, 1): 1 + y*P(y), degree-5 P fitted in float64 (Chebyshev nodes), rounded
 # to float32 and evaluated by Horner in float32. Measured |2^y - APPX(y)| < 1.7e-7 (< 2^-22.5),
@@ -139,6 +143,24 @@ def _canon_scalar(r):
     def impl(r):
         r = NAN if r != r else r
         return r * ZERO if abs(r) < FLT_MIN else r
+    return impl
+
+
+def nan_canon(r):
+    """A NaN made the canonical ``+NaN``; everything else unchanged (no denormal flush).
+
+    Array binding: a fresh float32 array. The compiled kernel applies it where a value's NaN
+    bits become visible (:data:`PAYLOAD_BLIND`).
+    """
+    r = np.array(r, np.float32, copy=True)
+    np.copyto(r, NAN, where=r != r)
+    return r
+
+
+@overload(nan_canon)
+def _nan_canon_scalar(r):
+    def impl(r):
+        return NAN if r != r else r
     return impl
 
 
@@ -209,15 +231,52 @@ def flush(x):
 
 
 @element
+def fadd_n_raw(a, b):
+    """``a + b`` rounded to nearest, denormal flushed; a NaN result's bits unspecified.
+
+    ``fadd_n = nan_canon(fadd_n_raw)``. Every ``*_raw`` function gives its canonical
+    function's result except for the sign and payload of a NaN (``nan_canon`` of both agree);
+    a compiled kernel uses them where no NaN bits can be observed (:data:`PAYLOAD_BLIND`).
+    """
+    return flush(a + b)
+
+
+@element
 def fadd_n(a, b):
     """``a + b`` rounded to nearest, canonical (ADD; SUB adds the negated operand)."""
-    return canon(a + b)
+    return nan_canon(fadd_n_raw(a, b))
+
+
+@element
+def _mul_n_core(a, b):
+    return flush(a * b)
+
+
+@element
+def fmul_n_raw(a, b):
+    """``a * b`` rounded to nearest with the zero rule; NaN bits unspecified."""
+    return select((a == ZERO) | (b == ZERO), ZERO, _mul_n_core(a, b))
 
 
 @element
 def fmul_n(a, b):
     """``a * b`` rounded to nearest with "(+/-)0 times anything is +0" (Inf and NaN too)."""
-    return select((a == ZERO) | (b == ZERO), ZERO, canon(a * b))
+    return nan_canon(fmul_n_raw(a, b))
+
+
+@element
+def nonzero_mask(b):
+    """int32 ``0`` where ``b`` is (+/-)0, else ``-1`` (all bits): the zero rule of a factor as a
+    bit mask (computed once per draw for a program parameter)."""
+    return select(b == ZERO, _IZERO, _IMINUS1)
+
+
+@element
+def fmul_n_rawm(a, b, m):
+    """:func:`fmul_n_raw` with ``b``'s half of the zero rule given as ``m =
+    nonzero_mask(b)``: the kernel's form when ``b`` is a program parameter (the same for
+    every vertex; a bit-and with a loop-invariant mask instead of a per-vertex compare)."""
+    return as_f32(as_i32(select(a == ZERO, ZERO, _mul_n_core(a, b))) & m)
 
 
 @element
@@ -242,10 +301,12 @@ def _rz_to_f32(t):
 
 
 @element
-def fadd_z(a, b):
-    """``a + b`` rounded toward zero, exact: float64 TwoSum, then truncation to 24 bits.
+def fadd_z_raw(a, b):
+    """``a + b`` rounded toward zero, exact: float64 TwoSum, then truncation to 24 bits; NaN
+    bits unspecified (``fadd_z = nan_canon(fadd_z_raw)``).
 
-    A lane with an Inf or NaN operand keeps the IEEE result, which is exact.
+    A lane with an Inf or NaN operand keeps the IEEE result, which is exact. No result is a
+    denormal (:func:`_rz_to_f32` flushes; Inf/NaN operands give Inf/NaN).
     """
     a64 = f64(a)
     b64 = f64(b)
@@ -257,30 +318,67 @@ def fadd_z(a, b):
     # toward zero (s*(1 - 2^-30) lies strictly between s and its float32 predecessor).
     down = (t == s) & (err != _ZERO64) & ((err < _ZERO64) != (s < _ZERO64))
     t = select(down, _trunc24(s - s * _TWOM30), t)
-    return canon(select(_finite(a) & _finite(b), _rz_to_f32(t), a + b))
+    return select(_finite(a) & _finite(b), _rz_to_f32(t), a + b)
+
+
+@element
+def fadd_z(a, b):
+    """``a + b`` rounded toward zero, canonical."""
+    return nan_canon(fadd_z_raw(a, b))
+
+
+@element
+def _mul_z_core(a, b):
+    # the float64 product is exact (24 + 24 bits < 53); Inf/NaN operands: the IEEE product
+    exact = _rz_to_f32(_trunc24(f64(a) * f64(b)))
+    return select(_finite(a) & _finite(b), exact, a * b)
+
+
+@element
+def fmul_z_raw(a, b):
+    """``a * b`` rounded toward zero with the zero rule; NaN bits unspecified."""
+    return select((a == ZERO) | (b == ZERO), ZERO, _mul_z_core(a, b))
 
 
 @element
 def fmul_z(a, b):
-    """``a * b`` rounded toward zero (the float64 product is exact: 24 + 24 bits < 53), with
-    the zero rule of :func:`fmul_n`."""
-    exact = _rz_to_f32(_trunc24(f64(a) * f64(b)))
-    r = canon(select(_finite(a) & _finite(b), exact, a * b))
-    return select((a == ZERO) | (b == ZERO), ZERO, r)
+    """``a * b`` rounded toward zero (exact through float64), with the zero rule of
+    :func:`fmul_n`."""
+    return nan_canon(fmul_z_raw(a, b))
+
+
+@element
+def fmul_z_rawm(a, b, m):
+    """:func:`fmul_z_raw` with ``m = nonzero_mask(b)`` (see :func:`fmul_n_rawm`)."""
+    return as_f32(as_i32(select(a == ZERO, ZERO, _mul_z_core(a, b))) & m)
+
+
+@element
+def rcp_raw(x):
+    """``1/x`` correctly rounded, a denormal quotient (``|x| > 2^126``) flushed; NaN bits
+    unspecified."""
+    return flush(ONE / x)
 
 
 @element
 def rcp(x):
     """RCP: ``1/x`` correctly rounded; RCP(+-0) = +-Inf, RCP(+-Inf) = +-0; a denormal
     quotient (``|x| > 2^126``) flushed to a signed zero."""
-    return canon(ONE / x)
+    return nan_canon(rcp_raw(x))
+
+
+@element
+def rsq_raw(x):
+    """``float32(1.0 / sqrt(float64(|x|)))``; NaN bits unspecified. Never a denormal: |x| <=
+    FLT_MAX gives at least 2^-64 (and no denormal x reaches it)."""
+    return f32(_ONE64 / np.sqrt(f64(abs(x))))
 
 
 @element
 def rsq(x):
     """RSQ: ``float32(1.0 / sqrt(float64(|x|)))`` (double rounding < 1 ulp); RSQ(+-0) = +Inf,
     RSQ(+-Inf) = +0, RSQ(-4) = 0.5."""
-    return canon(f32(_ONE64 / np.sqrt(f64(abs(x)))))
+    return nan_canon(rsq_raw(x))
 
 
 @element
@@ -572,6 +670,33 @@ TABLE = _ops()
 ELEMENTS = {f.__name__: f for f in (
     fadd_n, fmul_n, fadd_z, fmul_z, rcp, rsq, rcc, vmin, vmax, slt, sge, absolute, arl,
     exp3, log3, lit_y, lit_z, neg, flush)}
+
+# -- what the compiled kernel may use instead (same results, fewer instructions) --------------
+#
+# A NaN's sign and payload change no result of an arithmetic operation (its result is NaN,
+# made +NaN, or a number that does not depend on them), so the kernel computes arithmetic
+# with the ``*_raw`` forms, which skip the NaN canonicalisation, and applies
+# :func:`nan_canon` only where NaN bits become visible: a store to an output, an operand of
+# SLT/SGE/ABS (which read the sign), a selection (MIN, MAX, MOV, LIT's clamps) mixing such a
+# value with one whose NaN bits are exact, a negated operand of anything but arithmetic.
+
+#: Canonical function -> the same without NaN canonicalisation (``f = nan_canon(raw)``).
+RAW = {fadd_n: fadd_n_raw, fmul_n: fmul_n_raw, fadd_z: fadd_z_raw, fmul_z: fmul_z_raw,
+       rcp: rcp_raw, rsq: rsq_raw}
+#: Multiplications -> their raw form taking the second factor's zero rule as a bit mask
+#: (``fmul_n_raw(a, b) == fmul_n_rawm(a, b, nonzero_mask(b))``).
+MASKED = {fmul_n: fmul_n_rawm, fmul_z: fmul_z_rawm}
+#: Functions whose result (after :func:`nan_canon`) does not depend on the sign or payload
+#: of a NaN operand (the operand's NaN-ness and its other values are what count).
+PAYLOAD_BLIND = frozenset((fadd_n, fmul_n, fadd_z, fmul_z, rcp, rsq, rcc, exp3, log3, lit_z,
+                           arl))
+#: Functions whose result is one of their operands or a constant (never a new NaN).
+SELECTIONS = frozenset((vmin, vmax, lit_y))
+#: Functions whose results are canonical whatever their operands' NaN bits.
+CANONICAL_RESULTS = frozenset((rcc, exp3, log3, lit_z, slt, sge))
+#: The functions a kernel may call in addition to :data:`ELEMENTS`.
+KERNEL_ELEMENTS = {f.__name__: f for f in (
+    *RAW.values(), *MASKED.values(), nan_canon, nonzero_mask)}
 
 
 def _refs(term, out: set) -> None:

@@ -25,7 +25,10 @@ def test_dead_code_elimination_by_consumed_outputs():
     prog = vp.parse(TEXT)
     src, attribs, outputs = compiler.generate_source(prog, [ir.OUTPUT_INDEX["HPOS"]])
     assert attribs == (0,) and outputs == (0,)
-    assert "fmul_n(s0x, s1x)" in src and src.count("# ") == 1
+    # c[0] is a parameter: its zero rule comes as a mask; arithmetic in raw form, the output
+    # made canonical when stored
+    assert "fmul_n_rawm(s1x, s0x, Mc0_x)" in src and src.count("# ") == 1
+    assert "Mc0_x = Z[0, 0]" in src and "o0[i].x = nan_canon(o0_x)" in src
 
 
 def test_rounding_changes_the_code():

@@ -175,14 +175,19 @@ def test_cellproj_kernel_is_branch_free_and_vectorised():
     record layout and the no-alias pipeline; docs/vp_semantics.md)."""
     src, attribs, outputs = _cellproj_kernel_source()
     loop = src[src.index("for i in"):]
-    assert " if " not in loop.replace(" if ok else", "")      # selects only
+    assert " if " not in loop                 # selects only (relative reads: a padded table)
     ns = dict(compiler._NAMESPACE)
     exec(src, ns)
     k = numba.njit(fastmath=False, error_model="numpy", nogil=True,
                    pipeline_class=NoAliasPipeline)(ns["vp_kernel"])
     n = 32
     rng = np.random.default_rng(0)
-    args = [np.uint64(n), rng.normal(size=(96, 4)).astype(np.float32)]
+    params = rng.normal(size=(96, 4)).astype(np.float32)
+    offset, rows = compiler.param_layout(vp.assemble(
+        (ROOT / "programs/weiler2002/cellproj.vp").read_text()).program)
+    table = np.zeros((rows, 4), np.float32)
+    table[offset:offset + 96] = params
+    args = [np.uint64(n), table, semantics.nonzero_mask(params)]
     args += [compiler.records(rng.normal(size=(n, 4))) for _ in attribs]
     args += [np.zeros(n, compiler.RECORD) for _ in outputs]
     k(*args)
