@@ -47,6 +47,8 @@ from gpuemu import vp
 ROOT = pathlib.Path(__file__).resolve().parents[1]
 CELLPROJ = ROOT / "programs" / "weiler2002" / "cellproj.vp"
 OUTPUTS = ("HPOS", "COL0", "TEX0", "TEX1", "TEX2", "TEX3")
+SLIDES = ROOT / "benchmarks" / "cellproj_slides.vp"     # the slides' listings, 23 instructions
+SLIDES_OUTPUTS = ("HPOS", "COL0", "TEX0")
 
 F32 = np.float32
 ZERO = F32(0.0)
@@ -275,12 +277,16 @@ def _engine_only(n: int, repeat: int) -> dict:
     inputs, c = make_inputs(n)
     prog = vp.assemble(CELLPROJ.read_text(), str(CELLPROJ))
     prog.run(inputs, c, engine="numba", outputs=OUTPUTS)
+    slides = vp.assemble(SLIDES.read_text(), str(SLIDES))
+    slides.run(inputs, c, engine="numba", outputs=SLIDES_OUTPUTS)
     best: dict = {}
     held: dict = {}
     for _ in range(repeat):
         _timed(lambda: held.__setitem__(
             "e", prog.run(inputs, c, engine="numba", outputs=OUTPUTS)), repeat, best, "e")
-    return {"engine": best["e"]}
+        _timed(lambda: held.__setitem__(
+            "s", slides.run(inputs, c, engine="numba", outputs=SLIDES_OUTPUTS)), repeat, best, "s")
+    return {"engine": best["e"], "slides": best["s"]}
 
 
 def measure(n: int = 10 ** 6, repeat: int = 7) -> dict:
@@ -290,7 +296,8 @@ def measure(n: int = 10 ** 6, repeat: int = 7) -> dict:
     -------
     dict: ``engine``, ``hand``, ``bare``, ``kernel`` (the engine's compiled kernel with its
     output allocation), ``warm`` (the kernel function writing into arrays written before: no
-    page faults) -> [wall, cpu] seconds; ``n``; ``ratios`` (cpu-time ratios engine/hand, engine/bare,
+    page faults), ``engine2`` (the engine on two threads; cpu = the process's CPU time)
+    -> [wall, cpu] seconds; ``n``; ``ratios`` (cpu-time ratios engine/hand, engine/bare,
     hand/bare).
     """
     with _one_thread():
@@ -317,6 +324,8 @@ def _measure(n: int, repeat: int) -> dict:
     rec_in = [vp.compiler.records(attribs[i]) for i in kernel.attribs]
     rec_out = [np.zeros(n, vp.compiler.RECORD) for _ in kernel.outputs]
     table, z = kernel.tables(c)
+    slides = vp.assemble(SLIDES.read_text(), str(SLIDES))
+    slides.run(inputs, c, engine="numba", outputs=SLIDES_OUTPUTS)
     best: dict = {}
     held: dict = {}
 
@@ -334,6 +343,23 @@ def _measure(n: int, repeat: int) -> dict:
         _timed(keep("bare", lambda: _hand_call(hand_bare, inputs, c, n)), repeat, best, "bare")
         _timed(keep("kernel", lambda: kernel(attribs, c, n)), repeat, best, "kernel")
         _timed(lambda: kernel.func(np.uint64(n), table, z, *rec_in, *rec_out), repeat, best, "warm")
+        _timed(keep("slides", lambda: slides.run(inputs, c, engine="numba",
+                                                 outputs=SLIDES_OUTPUTS)), repeat, best, "slides")
+    # the engine as a draw runs it: lanes split over two threads (this machine's 2 cores);
+    # wall time (the thread CPU time misses the second thread), process CPU time beside it
+    os.environ["GPUEMU_THREADS"] = "2"
+    try:
+        for _ in range(repeat):
+            w = time.perf_counter()
+            t = time.process_time()
+            held["engine2"] = prog.run(inputs, c, engine="numba", outputs=OUTPUTS)
+            cpu = time.process_time() - t
+            wall = time.perf_counter() - w
+            b2 = best.setdefault("engine2", [math.inf, math.inf])
+            b2[0] = min(b2[0], wall)
+            b2[1] = min(b2[1], cpu)
+    finally:
+        os.environ["GPUEMU_THREADS"] = "1"
     best["n"] = n
     best["ratios"] = {
         "engine/hand": best["engine"][1] / best["hand"][1],
@@ -343,15 +369,16 @@ def _measure(n: int, repeat: int) -> dict:
     return best
 
 
-def baseline(tree: str, n: int, repeat: int) -> list:
-    """Best (wall, cpu) of the engine of source tree ``tree`` (a subprocess)."""
+def baseline(tree: str, n: int, repeat: int) -> dict:
+    """Best (wall, cpu) of the engine of source tree ``tree`` (a subprocess): ``engine``
+    (cellproj.vp) and, where that tree's benchmark measures it, ``slides``."""
     env = dict(os.environ, PYTHONPATH=os.pathsep.join([str(tree), str(ROOT)]),
                GPUEMU_THREADS="1")
     code = ("import json, sys; sys.path.insert(0, %r); import bench_vp_engine as b; "
             "print(json.dumps(b.engine_only(%d, %d)))" % (str(ROOT / "benchmarks"), n, repeat))
     out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True,
                          check=True, cwd=str(tree))
-    return json.loads(out.stdout.strip().splitlines()[-1])["engine"]
+    return json.loads(out.stdout.strip().splitlines()[-1])
 
 
 def report(res: dict, base=None) -> str:
@@ -362,16 +389,22 @@ def report(res: dict, base=None) -> str:
                        ("kernel", "  of which the compiled kernel"),
                        ("warm", "  the kernel, outputs not fresh"),
                        ("hand", "hand-written, rules (branches)"),
-                       ("bare", "bare arithmetic, no rules")):
+                       ("bare", "bare arithmetic, no rules"),
+                       ("engine2", "engine, 2 threads (CPU: process)"),
+                       ("slides", "engine, cellproj_slides.vp")):
         w, cpu = res[key]
         lines.append(f"  {label:34s} {w * scale:7.1f} / {cpu * scale:7.1f}")
     if base is not None:
-        lines.append(f"  {'baseline tree engine':34s} {base[0] * scale:7.1f} / {base[1] * scale:7.1f}")
+        for key, label in (("engine", "baseline tree engine"),
+                           ("slides", "baseline tree, cellproj_slides.vp")):
+            if key in base:
+                w, cpu = base[key]
+                lines.append(f"  {label:34s} {w * scale:7.1f} / {cpu * scale:7.1f}")
     r = res["ratios"]
     lines.append(f"  CPU-time ratios: engine/hand {r['engine/hand']:.2f}, engine/bare "
                  f"{r['engine/bare']:.2f}, hand/bare {r['hand/bare']:.2f}")
     if base is not None:
-        lines.append(f"  baseline engine / engine (CPU) {base[1] / res['engine'][1]:.2f}")
+        lines.append(f"  baseline engine / engine (CPU) {base['engine'][1] / res['engine'][1]:.2f}")
     return "\n".join(lines)
 
 
@@ -398,7 +431,7 @@ def main(argv) -> None:
         bases.append(baseline(tree, n, 5))
     base = None
     if bases:
-        base = [min(b[0] for b in bases), min(b[1] for b in bases)]
+        base = {k: [min(b[k][0] for b in bases), min(b[k][1] for b in bases)] for k in bases[0]}
     print(report(res, base))
 
 
