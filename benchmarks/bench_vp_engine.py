@@ -13,6 +13,10 @@ Measures, in one run and one thread, per 10^6 vertices:
   bit-identical: on these inputs it agrees to 1e-4 except on the rare lanes whose ray
   parameter is near 0).
 
+Also the engine on ``benchmarks/cellproj_slides.vp`` (the slides' listings alone) and the
+engine on two threads (``GPUEMU_THREADS=2``, as a draw of 65,536 vertices or more runs it;
+wall time and the process's CPU time).
+
 Both hand-written kernels allocate their six outputs in the timed call, as the engine does;
 each case's previous results are kept alive during its next call (see ``keep`` in
 :func:`measure`); the kernel writing into outputs it wrote before is shown too.
