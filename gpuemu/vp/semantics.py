@@ -234,9 +234,10 @@ def flush(x):
 def fadd_n_raw(a, b):
     """``a + b`` rounded to nearest, denormal flushed; a NaN result's bits unspecified.
 
-    ``fadd_n = nan_canon(fadd_n_raw)``. Every ``*_raw`` function gives its canonical
-    function's result except for the sign and payload of a NaN (``nan_canon`` of both agree);
-    a compiled kernel uses them where no NaN bits can be observed (:data:`PAYLOAD_BLIND`).
+    Every ``*_raw`` function is its canonical function with :func:`flush` in place of
+    :func:`canon` (``canon = nan_canon . flush``), so ``nan_canon(raw) == canonical`` bit for
+    bit: the two differ only in the sign and payload of a NaN. A compiled kernel uses them
+    where no NaN bits can be observed (:data:`PAYLOAD_BLIND`).
     """
     return flush(a + b)
 
@@ -244,24 +245,24 @@ def fadd_n_raw(a, b):
 @element
 def fadd_n(a, b):
     """``a + b`` rounded to nearest, canonical (ADD; SUB adds the negated operand)."""
-    return nan_canon(fadd_n_raw(a, b))
+    return canon(a + b)
 
 
 @element
-def _mul_n_core(a, b):
-    return flush(a * b)
+def _zero_factor(a, b):
+    return (a == ZERO) | (b == ZERO)
 
 
 @element
 def fmul_n_raw(a, b):
     """``a * b`` rounded to nearest with the zero rule; NaN bits unspecified."""
-    return select((a == ZERO) | (b == ZERO), ZERO, _mul_n_core(a, b))
+    return select(_zero_factor(a, b), ZERO, flush(a * b))
 
 
 @element
 def fmul_n(a, b):
     """``a * b`` rounded to nearest with "(+/-)0 times anything is +0" (Inf and NaN too)."""
-    return nan_canon(fmul_n_raw(a, b))
+    return select(_zero_factor(a, b), ZERO, canon(a * b))
 
 
 @element
@@ -276,7 +277,7 @@ def fmul_n_rawm(a, b, m):
     """:func:`fmul_n_raw` with ``b``'s half of the zero rule given as ``m =
     nonzero_mask(b)``: the kernel's form when ``b`` is a program parameter (the same for
     every vertex; a bit-and with a loop-invariant mask instead of a per-vertex compare)."""
-    return as_f32(as_i32(select(a == ZERO, ZERO, _mul_n_core(a, b))) & m)
+    return as_f32(as_i32(select(a == ZERO, ZERO, flush(a * b))) & m)
 
 
 @element
@@ -303,7 +304,7 @@ def _rz_to_f32(t):
 @element
 def fadd_z_raw(a, b):
     """``a + b`` rounded toward zero, exact: float64 TwoSum, then truncation to 24 bits; NaN
-    bits unspecified (``fadd_z = nan_canon(fadd_z_raw)``).
+    bits unspecified (``fadd_z = canon(fadd_z_raw)``).
 
     A lane with an Inf or NaN operand keeps the IEEE result, which is exact. No result is a
     denormal (:func:`_rz_to_f32` flushes; Inf/NaN operands give Inf/NaN).
@@ -324,7 +325,7 @@ def fadd_z_raw(a, b):
 @element
 def fadd_z(a, b):
     """``a + b`` rounded toward zero, canonical."""
-    return nan_canon(fadd_z_raw(a, b))
+    return canon(fadd_z_raw(a, b))
 
 
 @element
@@ -337,14 +338,14 @@ def _mul_z_core(a, b):
 @element
 def fmul_z_raw(a, b):
     """``a * b`` rounded toward zero with the zero rule; NaN bits unspecified."""
-    return select((a == ZERO) | (b == ZERO), ZERO, _mul_z_core(a, b))
+    return select(_zero_factor(a, b), ZERO, _mul_z_core(a, b))
 
 
 @element
 def fmul_z(a, b):
     """``a * b`` rounded toward zero (exact through float64), with the zero rule of
     :func:`fmul_n`."""
-    return nan_canon(fmul_z_raw(a, b))
+    return select(_zero_factor(a, b), ZERO, canon(_mul_z_core(a, b)))
 
 
 @element
@@ -364,7 +365,7 @@ def rcp_raw(x):
 def rcp(x):
     """RCP: ``1/x`` correctly rounded; RCP(+-0) = +-Inf, RCP(+-Inf) = +-0; a denormal
     quotient (``|x| > 2^126``) flushed to a signed zero."""
-    return nan_canon(rcp_raw(x))
+    return canon(ONE / x)
 
 
 @element
@@ -378,7 +379,7 @@ def rsq_raw(x):
 def rsq(x):
     """RSQ: ``float32(1.0 / sqrt(float64(|x|)))`` (double rounding < 1 ulp); RSQ(+-0) = +Inf,
     RSQ(+-Inf) = +0, RSQ(-4) = 0.5."""
-    return nan_canon(rsq_raw(x))
+    return canon(rsq_raw(x))
 
 
 @element
@@ -680,7 +681,7 @@ ELEMENTS = {f.__name__: f for f in (
 # SLT/SGE/ABS (which read the sign), a selection (MIN, MAX, MOV, LIT's clamps) mixing such a
 # value with one whose NaN bits are exact, a negated operand of anything but arithmetic.
 
-#: Canonical function -> the same without NaN canonicalisation (``f = nan_canon(raw)``).
+#: Canonical function -> the same without NaN canonicalisation (``f == nan_canon(raw)``).
 RAW = {fadd_n: fadd_n_raw, fmul_n: fmul_n_raw, fadd_z: fadd_z_raw, fmul_z: fmul_z_raw,
        rcp: rcp_raw, rsq: rsq_raw}
 #: Multiplications -> their raw form taking the second factor's zero rule as a bit mask
