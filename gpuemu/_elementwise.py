@@ -25,6 +25,10 @@ both ways as long as it uses only
   ``to_i32(x)``           ``astype(int32)`` (toward zero)              ``np.int32(x)``
   ``to_f32(i)``           ``astype(float32)``                          ``np.float32(i)``
   ``frexp32(x)``          ``np.frexp``: (float32 mantissa, exponent)   ``math.frexp``
+  ``minimum(a, b)``       ``np.minimum``                               ``min(a, b)``
+  ``maximum(a, b)``       ``np.maximum``                               ``max(a, b)``
+  ``to_i64(x)``           ``astype(int64)`` (toward zero)              ``np.int64(x)``
+  ``to_u8(x)``            ``astype(uint8)``                            ``np.uint8(x)``
   ======================  ===========================================  =========================
 
 Language packages add their own primitives the same way (``gpuemu.vp.semantics.canon``: NaN
@@ -50,7 +54,7 @@ from numba.core.untyped_passes import TranslateByteCode
 from numba.extending import overload, register_jitable
 
 __all__ = ["element", "select", "f32", "f64", "as_i32", "as_f32", "as_i64", "as_f64", "to_i32",
-           "to_f32", "frexp32", "NoAliasPipeline"]
+           "to_f32", "frexp32", "minimum", "maximum", "to_i64", "to_u8", "NoAliasPipeline"]
 
 #: Decorator of element functions (see the module docstring).
 element = register_jitable
@@ -188,6 +192,54 @@ def _frexp32_scalar(x):
             m, e = math.frexp(np.float64(x))
             return np.float32(m), e
         return impl
+    return None
+
+
+def minimum(a, b):
+    """The smaller of ``a`` and ``b``, element-wise (NaN-free operands: the bindings agree)."""
+    return np.minimum(a, b)
+
+
+@overload(minimum)
+def _minimum_scalar(a, b):
+    if _scalar(a, b):
+        return lambda a, b: min(a, b)
+    return None
+
+
+def maximum(a, b):
+    """The larger of ``a`` and ``b``, element-wise (NaN-free operands: the bindings agree)."""
+    return np.maximum(a, b)
+
+
+@overload(maximum)
+def _maximum_scalar(a, b):
+    if _scalar(a, b):
+        return lambda a, b: max(a, b)
+    return None
+
+
+def to_i64(x):
+    """float -> int64, toward zero (the value must fit)."""
+    return np.asarray(x).astype(np.int64)
+
+
+@overload(to_i64)
+def _to_i64_scalar(x):
+    if _scalar(x):
+        return lambda x: np.int64(x)
+    return None
+
+
+def to_u8(x):
+    """An integral value in [0, 255] -> uint8."""
+    return np.asarray(x).astype(np.uint8)
+
+
+@overload(to_u8)
+def _to_u8_scalar(x):
+    if _scalar(x):
+        return lambda x: np.uint8(x)
     return None
 
 

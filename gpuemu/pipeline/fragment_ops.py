@@ -17,9 +17,10 @@ all earlier ones, exactly as a sequential GL implementation. Two executors do th
   cached in memory by that key; the blend constant color and the stencil reference and masks
   are passed as data.
 
-The stencil test and the logic op read and write the buffers, so they are part of the ordered
-stage; their arithmetic is integer (exact), written once as source text that both executors
-evaluate (the NumPy one on arrays), so the two cannot drift apart.
+The blend factors, equations, logic ops, stencil actions and the formats' store rules are
+defined once, in the tables of :mod:`gpuemu.pipeline.blending`: the NumPy executor evaluates
+them on arrays, the kernel generator prints them (and the fused engine inlines the printed
+lane), so the two cannot drift apart.
 
 Both do the same float32 operations in the same order, so they are bit-identical (tested).
 The order-independent tests (ownership, scissor, alpha) and the quantization of the incoming
@@ -28,15 +29,16 @@ colors and depths are shared NumPy code.
 from __future__ import annotations
 
 from dataclasses import asdict, dataclass
-import math
 import re
 
 import numpy as np
 
 from .. import gl
 from .._deprecation import renamed as _renamed
-from ..runtime import jit, jit_generated
+from ..runtime import jit_generated
+from . import blending as _bl
 from . import outcomes as _obs
+from .blending import LOGIC_OP_SOURCE, STENCIL_OP_SOURCE
 from .fragments import Fragments
 from .lanes import LaneCode, indent
 from .framebuffer import UNORM8_TO_FLOAT, Framebuffer, quantize_unorm8
@@ -125,8 +127,8 @@ def state_key(fb: Framebuffer, state: FragmentOpsState) -> tuple:
     b = state.blend
     blend = None
     # NV_float_buffer: blending does not apply to floating-point color buffers.
-    if b.enabled and any(mask) and fb.format != "float_nv":
-        if b.equation in (gl.MIN, gl.MAX):
+    if b.enabled and any(mask) and _bl.COLOR_FORMATS[fb.format].blends:
+        if not _bl.EQUATIONS[b.equation].factors:
             blend = (b.equation, None, None, None, None)
         else:
             blend = (b.equation, b.src_rgb, b.dst_rgb, b.src_alpha, b.dst_alpha)
@@ -134,7 +136,7 @@ def state_key(fb: Framebuffer, state: FragmentOpsState) -> tuple:
     logic = None
     # Logic ops apply to fixed-point color buffers only (section 4.1.10); the float buffers
     # ignore COLOR_LOGIC_OP and blend as usual (the rule later GL versions write down).
-    if lo.enabled and fb.format == "rgba8" and any(mask):
+    if lo.enabled and _bl.COLOR_FORMATS[fb.format].logic_op and any(mask):
         blend = None
         logic = None if lo.op == gl.COPY else lo.op
     st = state.stencil
@@ -147,27 +149,8 @@ def state_key(fb: Framebuffer, state: FragmentOpsState) -> tuple:
     return (fb.format, depth_func, depth_write, blend, mask, stencil, logic)
 
 
-#: Table 4.2 as source text over the integer source s and destination d (the low 8 bits of
-#: the result are stored); evaluated by both executors.
-LOGIC_OP_SOURCE = {
-    gl.CLEAR: "0 * s", gl.AND: "s & d", gl.AND_REVERSE: "s & ~d", gl.COPY: "s",
-    gl.AND_INVERTED: "~s & d", gl.NOOP: "d", gl.XOR: "s ^ d", gl.OR: "s | d",
-    gl.NOR: "~(s | d)", gl.EQUIV: "~(s ^ d)", gl.INVERT: "~d", gl.OR_REVERSE: "s | ~d",
-    gl.COPY_INVERTED: "~s", gl.OR_INVERTED: "~s | d", gl.NAND: "~(s & d)",
-    gl.SET: "0 * s + 255",
-}
-
-#: StencilOp actions (section 4.1.5, EXT_stencil_wrap) as source text over the stored value
-#: s, the clamped reference ref and the largest value smax = 2^s - 1 (integers).
-STENCIL_OP_SOURCE = {
-    gl.ZERO: "0 * s", gl.REPLACE: "0 * s + ref", gl.INCR: "minimum(s + 1, smax)",
-    gl.DECR: "maximum(s - 1, 0)", gl.INVERT: "~s & smax", gl.INCR_WRAP: "(s + 1) & smax",
-    gl.DECR_WRAP: "(s - 1) & smax",
-}
-
-
 def _eval_np(expr: str, **env):
-    return eval(expr, {"minimum": np.minimum, "maximum": np.maximum}, env)  # noqa: S307
+    return _bl.eval_integer(expr, **env)
 
 
 def _stencil_write_np(op: int, sbuf, p, s, ref, wm, smax) -> int:
@@ -180,68 +163,13 @@ def _stencil_write_np(op: int, sbuf, p, s, ref, wm, smax) -> int:
     return int(p.shape[0])
 
 
-# ---------------------------------------------------------------------------- blend factors
-def _factor_np(f: int, ch: int, s, d, cc):
-    """Table 4.1 factor for component ``ch`` (3 = alpha) on float32 arrays (n, 4)."""
-    n = s.shape[0]
-    if f == gl.ZERO:
-        return np.zeros(n, np.float32)
-    if f == gl.ONE:
-        return np.ones(n, np.float32)
-    if f == gl.SRC_COLOR:
-        return s[:, ch]
-    if f == gl.ONE_MINUS_SRC_COLOR:
-        return _ONE - s[:, ch]
-    if f == gl.DST_COLOR:
-        return d[:, ch]
-    if f == gl.ONE_MINUS_DST_COLOR:
-        return _ONE - d[:, ch]
-    if f == gl.SRC_ALPHA:
-        return s[:, 3]
-    if f == gl.ONE_MINUS_SRC_ALPHA:
-        return _ONE - s[:, 3]
-    if f == gl.DST_ALPHA:
-        return d[:, 3]
-    if f == gl.ONE_MINUS_DST_ALPHA:
-        return _ONE - d[:, 3]
-    if f == gl.CONSTANT_COLOR:
-        return np.full(n, cc[ch], np.float32)
-    if f == gl.ONE_MINUS_CONSTANT_COLOR:
-        return np.full(n, _ONE - cc[ch], np.float32)
-    if f == gl.CONSTANT_ALPHA:
-        return np.full(n, cc[3], np.float32)
-    if f == gl.ONE_MINUS_CONSTANT_ALPHA:
-        return np.full(n, _ONE - cc[3], np.float32)
-    if f == gl.SRC_ALPHA_SATURATE:
-        if ch == 3:
-            return np.ones(n, np.float32)
-        return np.minimum(s[:, 3], _ONE - d[:, 3])
-    raise ValueError(f"blend factor {gl.name(f)}")
-
-
-def _blend_np(blend: tuple, ch: int, s, d, cc) -> np.ndarray:
-    eq, src_rgb, dst_rgb, src_a, dst_a = blend
-    if eq == gl.MIN:
-        return np.minimum(s[:, ch], d[:, ch])
-    if eq == gl.MAX:
-        return np.maximum(s[:, ch], d[:, ch])
-    sf = _factor_np(src_a if ch == 3 else src_rgb, ch, s, d, cc)
-    df = _factor_np(dst_a if ch == 3 else dst_rgb, ch, s, d, cc)
-    ts = s[:, ch] * sf
-    td = d[:, ch] * df
-    if eq == gl.FUNC_ADD:
-        return ts + td
-    if eq == gl.FUNC_SUBTRACT:
-        return ts - td
-    return td - ts  # FUNC_REVERSE_SUBTRACT
-
-
-def _store_np(fmt: str, v: np.ndarray) -> np.ndarray:
-    """Clamp a blend result to [0, 1] and convert it to the buffer format (section 4.1.7)."""
-    v = np.where(v > 0, np.minimum(v, _ONE), _ZERO).astype(np.float32)
-    if fmt == "rgba8":
-        return np.floor(v.astype(np.float64) * 255.0 + 0.5).astype(np.uint8)
-    return v
+# ---------------------------------------------------------------------------- blending
+def _blend_np(fmt: str, blend: tuple, ch: int, s, d, cc) -> np.ndarray:
+    """Channel ``ch`` of the blend key ``blend`` on float32 arrays (n, 4), stored in the
+    format ``fmt``: the table's term evaluated as written (the reference), then the
+    format's store rule (:mod:`gpuemu.pipeline.blending`)."""
+    v = _bl.evaluate(_bl.blend_term(blend, ch), ch, s, d, cc)
+    return _bl.COLOR_FORMATS[fmt].store(v)
 
 
 def _ordered_numpy(key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp, failed=None):
@@ -316,14 +244,14 @@ def _ordered_numpy(key, pix, zq, src, cbuf, dbuf, cc, sbuf, sp, failed=None):
             for c in chans:
                 cbuf[p, c] = src[idx, c]
             continue
-        if fmt == "rgba8":
+        if _bl.COLOR_FORMATS[fmt].unorm8:
             s = UNORM8_TO_FLOAT[src[idx]]
             d = UNORM8_TO_FLOAT[cbuf[p]]
         else:
             s = src[idx]
             d = cbuf[p]
         for c in chans:
-            cbuf[p, c] = _store_np(fmt, _blend_np(blend, c, s, d, cc))
+            cbuf[p, c] = _blend_np(fmt, blend, c, s, d, cc)
     return killed, dwrites, passed, skilled, swrites
 
 
@@ -334,30 +262,6 @@ _KERNELS: dict = {}
 def kernel_cache_size() -> int:
     """Number of compiled ordered-stage kernels held in memory."""
     return len(_KERNELS)
-
-
-def _factor_src(f: int, ch: int) -> str | None:
-    """Source text of a Table 4.1 factor; None for ZERO, "1" for ONE."""
-    return {
-        gl.ZERO: None, gl.ONE: "1",
-        gl.SRC_COLOR: f"s{ch}", gl.ONE_MINUS_SRC_COLOR: f"(ONE - s{ch})",
-        gl.DST_COLOR: f"d{ch}", gl.ONE_MINUS_DST_COLOR: f"(ONE - d{ch})",
-        gl.SRC_ALPHA: "s3", gl.ONE_MINUS_SRC_ALPHA: "(ONE - s3)",
-        gl.DST_ALPHA: "d3", gl.ONE_MINUS_DST_ALPHA: "(ONE - d3)",
-        gl.CONSTANT_COLOR: f"c{ch}", gl.ONE_MINUS_CONSTANT_COLOR: f"(ONE - c{ch})",
-        gl.CONSTANT_ALPHA: "c3", gl.ONE_MINUS_CONSTANT_ALPHA: "(ONE - c3)",
-        gl.SRC_ALPHA_SATURATE: "1" if ch == 3 else "min(s3, ONE - d3)",
-    }[f]
-
-
-def _term_src(color: str, factor: str | None) -> str:
-    # x * 1 == x and x * 0 == +0 exactly for the finite, non-negative colors here, so the
-    # folded terms give the same bits as the NumPy executor's full products.
-    if factor is None:
-        return "ZERO"
-    if factor == "1":
-        return color
-    return f"({color} * {factor})"
 
 
 def _stencil_write_src(op: int, P: str = "") -> list[str]:
@@ -438,7 +342,7 @@ def ops_lane(key, prefix: str = "") -> LaneCode:
                    f"{P}counts[2] += {P}passed", f"{P}counts[3] += {P}skilled",
                    f"{P}counts[4] += {P}swrites"]
     lane.env = {"np": np, "ONE": _ONE, "ZERO": _ZERO, "c01": _c01, "q8": _q8, "min": min,
-                "max": max, "minimum": min, "maximum": max}
+                "max": max, **_bl.ELEMENTS}
     return lane
 
 
@@ -460,26 +364,16 @@ def _kernel_source(key) -> str:
 def _blend_body(fmt: str, blend: tuple, chans: list, P: str = "") -> tuple[list[str], set[str]]:
     """Lane-body lines of blending the written channels ``chans``, and the names they read.
 
-    Only the source (``s0``..``s3``), destination (``d0``..``d3``) and constant color
-    (``c0``..``c3``) components that an equation or factor of a written channel reads are
+    Each channel's expression is the table's term (:func:`gpuemu.pipeline.blending.blend_term`)
+    with the ZERO / ONE products folded, printed; only the source (``s0``..``s3``),
+    destination (``d0``..``d3``) and constant color (``c0``..``c3``) components it reads are
     loaded: with ZERO/ONE factors, a color mask or MIN/MAX the others are left out (the
-    loaded values and the arithmetic are unchanged, so are the bits)."""
-    exprs = []
-    eq = blend[0]
-    for c in chans:
-        if eq == gl.MIN:
-            expr = f"min(s{c}, d{c})"
-        elif eq == gl.MAX:
-            expr = f"max(s{c}, d{c})"
-        else:
-            sf = _factor_src(blend[3] if c == 3 else blend[1], c)
-            df = _factor_src(blend[4] if c == 3 else blend[2], c)
-            ts, td = _term_src(f"s{c}", sf), _term_src(f"d{c}", df)
-            expr = {gl.FUNC_ADD: f"{ts} + {td}", gl.FUNC_SUBTRACT: f"{ts} - {td}",
-                    gl.FUNC_REVERSE_SUBTRACT: f"{td} - {ts}"}[eq]
-        exprs.append((c, expr))
-    names = set(re.findall(r"\b[sdc][0-3]\b", " ".join(e for _, e in exprs)))
-    if fmt == "rgba8":
+    loaded values and the arithmetic are unchanged, so are the bits). The result is stored by
+    the format's store rule."""
+    row = _bl.COLOR_FORMATS[fmt]
+    terms = [(c, _bl.fold(_bl.blend_term(blend, c))) for c in chans]
+    names = set().union(*(_bl.term_names(t, c) for c, t in terms))
+    if row.unorm8:
         def load(a, c):
             return f"{P}lut[fs{c}]" if a == "src" else f"{P}lut[{P}cbuf[p, {c}]]"
     else:
@@ -487,25 +381,17 @@ def _blend_body(fmt: str, blend: tuple, chans: list, P: str = "") -> tuple[list[
             return f"fs{c}" if a == "src" else f"{P}cbuf[p, {c}]"
     body = [f"s{c} = {load('src', c)}" for c in range(4) if f"s{c}" in names]
     body += [f"d{c} = {load('cbuf', c)}" for c in range(4) if f"d{c}" in names]
-    body += [f"r{c} = " + re.sub(r"\bc([0-3])\b", P + r"c\1", e) for c, e in exprs]
-    store = "q8" if fmt == "rgba8" else "c01"
+    body += [f"r{c} = " + re.sub(r"\bc([0-3])\b", P + r"c\1", _bl.print_term(t, c))
+             for c, t in terms]
+    store = row.store_name
     body += [f"{P}cbuf[p, {c}] = {store}(r{c})" for c in chans]
     return body, names
 
 
-@jit(fastmath=False)
-def _c01(v):
-    if v > _ZERO:
-        return min(v, _ONE)
-    return _ZERO
-
-
-@jit(fastmath=False)
-def _q8(v):
-    if v > _ZERO:
-        x = np.float64(min(v, _ONE))
-        return np.uint8(math.floor(x * 255.0 + 0.5))
-    return np.uint8(0)
+#: The store rules under the names the fused engine's routine calls them by (the incoming
+#: colour's encoding is the blend result's store: clamp to [0, 1], round half up to 8 bits).
+_c01 = _bl.clamp01
+_q8 = _bl.store_unorm8
 
 
 def _get_kernel(key):

@@ -18,6 +18,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 
 from .. import gl
+from . import blending as _blending
 
 __all__ = [
     "COMPARE_FUNCS",
@@ -43,16 +44,13 @@ __all__ = [
 COMPARE_FUNCS = (gl.NEVER, gl.LESS, gl.EQUAL, gl.LEQUAL, gl.GREATER, gl.NOTEQUAL, gl.GEQUAL,
                  gl.ALWAYS)
 
-#: Table 4.1 blend functions (SRC_ALPHA_SATURATE only as a source factor).
-BLEND_FACTORS = (
-    gl.ZERO, gl.ONE, gl.SRC_COLOR, gl.ONE_MINUS_SRC_COLOR, gl.DST_COLOR, gl.ONE_MINUS_DST_COLOR,
-    gl.SRC_ALPHA, gl.ONE_MINUS_SRC_ALPHA, gl.DST_ALPHA, gl.ONE_MINUS_DST_ALPHA,
-    gl.CONSTANT_COLOR, gl.ONE_MINUS_CONSTANT_COLOR, gl.CONSTANT_ALPHA,
-    gl.ONE_MINUS_CONSTANT_ALPHA, gl.SRC_ALPHA_SATURATE,
-)
+#: Table 4.1 blend functions (SRC_ALPHA_SATURATE only as a source factor): the rows of
+#: :data:`gpuemu.pipeline.blending.FACTORS`.
+BLEND_FACTORS = tuple(_blending.FACTORS)
 
-#: BlendEquation modes (GL 1.4 imaging subset / EXT_blend_minmax / EXT_blend_subtract).
-BLEND_EQUATIONS = (gl.FUNC_ADD, gl.FUNC_SUBTRACT, gl.FUNC_REVERSE_SUBTRACT, gl.MIN, gl.MAX)
+#: BlendEquation modes (GL 1.4 imaging subset / EXT_blend_minmax / EXT_blend_subtract): the
+#: rows of :data:`gpuemu.pipeline.blending.EQUATIONS`.
+BLEND_EQUATIONS = tuple(_blending.EQUATIONS)
 
 #: StencilOp actions (section 4.1.5) plus INCR_WRAP / DECR_WRAP of EXT_stencil_wrap.
 STENCIL_OPS = (gl.KEEP, gl.ZERO, gl.REPLACE, gl.INCR, gl.DECR, gl.INVERT, gl.INCR_WRAP,
@@ -182,8 +180,8 @@ class BlendState:
         for f, what in ((self.src_rgb, "srcRGB"), (self.src_alpha, "srcAlpha")):
             _check(f, BLEND_FACTORS, f"BlendFuncSeparate {what}")
         for f, what in ((self.dst_rgb, "dstRGB"), (self.dst_alpha, "dstAlpha")):
-            if f == gl.SRC_ALPHA_SATURATE:
-                raise ValueError(f"BlendFuncSeparate {what}: SRC_ALPHA_SATURATE is valid only "
+            if f in _blending.SOURCE_ONLY_FACTORS:
+                raise ValueError(f"BlendFuncSeparate {what}: {gl.name(f)} is valid only "
                                  "for source blending functions (Table 4.1)")
             _check(f, BLEND_FACTORS, f"BlendFuncSeparate {what}")
         _check(self.equation, BLEND_EQUATIONS, "BlendEquation")
