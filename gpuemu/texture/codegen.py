@@ -5,10 +5,13 @@ packed parameters at run time, per lookup, and is called (not inlined) by the ke
 draw knows each sampler's state when it builds its kernel, so :func:`lookup_lane` prints the
 statements of one lookup for that state: no run-time dispatch on the filter or the wraps, the
 texel fetches straight from the texel array, the results in locals instead of an ``out``
-array. The statements are :func:`~gpuemu.texture.kernels.sample`'s, operation for operation
-(the same float32 operations in the same order, the same index arithmetic, the same border
-rule), so the results are the same bits; ``tests/gpuemu/texture/test_codegen.py`` checks it
-against the generic sampler for every wrap, filter, dimension and format.
+array. The statements call the element functions of :mod:`gpuemu.texture.semantics` (the
+ones :func:`~gpuemu.texture.kernels.sample` and the NumPy sampler use) with the rows of its
+``WRAPS`` / ``FILTERS`` tables printed as constants, which Numba folds: the same float32
+operations in the same order, the same index arithmetic, the same border rule, so the results
+are the same bits; ``tests/gpuemu/texture/test_codegen.py`` checks it against the generic
+sampler for every wrap, filter, dimension and format, ``test_semantics.py`` that the printed
+text follows every row.
 
 What is specialised (:class:`SamplerKey`): dimensions (1D, 2D, 3D, rectangle), the number of
 components, the wraps, the weight quantisation, the texel storage and the filter, where
@@ -30,11 +33,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from . import semantics as _sem
+from .semantics import FHALF
 from .packed import (
-    COMPARE_NONE, FILTER_LINEAR, FILTER_NEAREST, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD,
-    IP_BORDER, IP_COMPARE, IP_CUBE, IP_DIMS, IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_RECT, IP_WEIGHT_BITS,
-    IP_WRAP_R, IP_WRAP_S, IP_WRAP_T, N_IPARAMS, WRAP_CLAMP, WRAP_CLAMP_TO_BORDER,
-    WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT, WRAP_REPEAT,
+    COMPARE_NONE, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BORDER, IP_COMPARE, IP_CUBE,
+    IP_DIMS, IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_RECT, IP_WEIGHT_BITS, IP_WRAP_R,
+    IP_WRAP_S, IP_WRAP_T, N_IPARAMS,
 )
 
 __all__ = ["SamplerKey", "sampler_key", "lookup_lane", "texel_storage", "UNORM8_LUT"]
@@ -90,17 +94,17 @@ def sampler_key(pk, storage: str, lod_constant: bool) -> SamplerKey | None:
     if ip.shape[0] != N_IPARAMS or ip[IP_CUBE] or ip[IP_BORDER] or \
             ip[IP_COMPARE] != COMPARE_NONE:
         return None
-    minf, magf = int(ip[IP_MIN_FILTER]), int(ip[IP_MAG_FILTER])
-    if minf not in (FILTER_NEAREST, FILTER_LINEAR) or magf not in (FILTER_NEAREST,
-                                                                   FILTER_LINEAR):
+    minf = _sem.FILTERS.get(int(ip[IP_MIN_FILTER]))
+    magf = _sem.FILTERS.get(int(ip[IP_MAG_FILTER]))
+    if minf is None or magf is None or minf.mipmap != _sem.MIP_NONE or \
+            magf.mipmap != _sem.MIP_NONE:
         return None
-    mag_linear, min_linear = magf == FILTER_LINEAR, minf == FILTER_LINEAR
+    mag_linear, min_linear = magf.linear, minf.linear
     if mag_linear == min_linear:
         linear = mag_linear
     elif lod_constant:
         # sample(): lam = NaN -> 0, clamped to [lodmin, lodmax] in float32; lam <= c -> mag
-        lam = np.float32(0.0)
-        lam = min(max(lam, fp[FP_MIN_LOD]), fp[FP_MAX_LOD])
+        lam = _sem.clamp_lambda(np.float32(np.nan), fp[FP_MIN_LOD], fp[FP_MAX_LOD])
         linear = mag_linear if lam <= fp[FP_C] else min_linear
     else:
         linear = None
@@ -121,61 +125,37 @@ def _inside(key: SamplerKey) -> bool:
     border value, and +0 * the texel at n - 1 gives the same sum when the texels are
     non-negative (uint8 storage: the sum is never -0) and the border finite (no 0 * inf).
     CLAMP and CLAMP_TO_BORDER reach the border with non-zero weights: kept."""
-    inner = (WRAP_REPEAT, WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT)
-    if not all(w in inner for w in key.wraps[:key.dims]):
+    def inner(row):
+        # REPEAT-like index wrapping, or u clamped to [1/2, n - 1/2] (CLAMP_TO_EDGE, ...)
+        return row.index_mod or (row.clamp and row.lo >= FHALF and row.hi <= -FHALF)
+    if not all(inner(_sem.WRAPS[w]) for w in key.wraps[:key.dims]):
         return False
     if key.linear is False:
         return True
     return key.storage == "u8" and key.border_finite
 
 
-def _texel_coord(L, P, axis, coord, n, wrap, rect):
-    """kernels.texel_coord for a static wrap: statements assigning ``{P}u{axis}``."""
-    u = f"{P}u{axis}"
-    c = f"{P}c{axis}"
-    L.append(f"{c} = {coord}")
-    L += [f"if {c} != {c}:", f"    {c} = F0"]
-    if rect:
-        L.append(f"{u} = {c}")
-    else:
-        if wrap in (WRAP_REPEAT, WRAP_MIRRORED_REPEAT):
-            L += [f"if not math.isfinite({c}):", f"    {c} = F0",
-                  f"{P}fl{axis} = np.floor({c})", f"{P}fr{axis} = {c} - {P}fl{axis}"]
-            if wrap == WRAP_MIRRORED_REPEAT:
-                L += [f"{P}od{axis} = {P}fl{axis} - F2 * np.floor({P}fl{axis} * FHALF)",
-                      f"if {P}od{axis} != F0:", f"    {P}fr{axis} = F1 - {P}fr{axis}"]
-            L.append(f"{c} = {P}fr{axis}")
-        L.append(f"{u} = {c} * {n}f")
-    if wrap == WRAP_CLAMP:
-        L.append(f"{u} = min(max({u}, F0), {n}f)")
-    elif wrap in (WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT):
-        L.append(f"{u} = min(max({u}, FHALF), {n}f - FHALF)")
-    elif wrap == WRAP_CLAMP_TO_BORDER:
-        L.append(f"{u} = min(max({u}, -FHALF), {n}f + FHALF)")
+def _texel_coord(S, L, P, axis, coord, n, wrap, rect):
+    """The :data:`~gpuemu.texture.semantics.WRAPS` row of a static wrap, printed: a
+    statement assigning ``{P}u{axis}`` (the row's flags as constants: Numba leaves out what
+    the row does not do) and, in the setup ``S``, the row's clamp bounds."""
+    row = _sem.WRAPS[wrap]
+    lo, hi = f"{P}wlo{axis}", f"{P}whi{axis}"
+    S += [f"{lo} = np.float32({float(row.lo)!r})", f"{hi} = np.float32({float(row.hi)!r})"]
+    L.append(f"{P}u{axis} = tx_wrap_coord({coord}, {n}f, {row.fold}, {row.mirror}, "
+             f"{row.clamp}, {lo}, {hi}, {bool(rect)})")
 
 
 def _nearest(L, P, axis, n):
-    u = f"{P}u{axis}"
-    L += [f"if {u} == {n}f:", f"    {P}i{axis} = {n} - 1", "else:",
-          f"    {P}i{axis} = np.int64(np.floor({u}))"]
+    L.append(f"{P}i{axis} = tx_nearest_index({P}u{axis}, {n})")
 
 
 def _linear(L, P, axis, n, wrap, bits, inside=False):
-    u = f"{P}u{axis}"
-    a = f"{P}al{axis}"
-    L += [f"{P}a0{axis} = {u} - FHALF", f"{P}fi{axis} = np.floor({P}a0{axis})",
-          f"{a} = {P}a0{axis} - {P}fi{axis}"]
-    if bits > 0:
-        L.append(f"{a} = np.floor({a} * np.float32({1 << bits}) + FHALF) / "
-                 f"np.float32({1 << bits})")
-    L.append(f"{P}i{axis}0 = np.int64({P}fi{axis})")
-    if wrap == WRAP_REPEAT:
-        L += [f"{P}i{axis}0 = {P}i{axis}0 % {n}", f"{P}i{axis}1 = ({P}i{axis}0 + 1) % {n}"]
-    elif inside:
+    L.append(f"{P}i{axis}0, {P}i{axis}1, {P}al{axis} = tx_linear_axis({P}u{axis}, {n}, "
+             f"{_sem.WRAPS[wrap].index_mod}, {int(bits)})")
+    if inside and not _sem.WRAPS[wrap].index_mod:
         # i1 = n only where its weight is +0 (see _inside): read texel n - 1 instead
-        L.append(f"{P}i{axis}1 = min({P}i{axis}0 + 1, {n} - 1)")
-    else:
-        L.append(f"{P}i{axis}1 = {P}i{axis}0 + 1")
+        L.append(f"{P}i{axis}1 = min({P}i{axis}1, {n} - 1)")
 
 
 def lookup_lane(key: SamplerKey, P: str, s: str, t: str, r: str, lod: str | None,
@@ -212,11 +192,11 @@ def lookup_lane(key: SamplerKey, P: str, s: str, t: str, r: str, lod: str | None
     dims, rect = key.dims, key.rect
     ws, wt, wr = key.wraps
     sizes = (f"{P}w", f"{P}h", f"{P}d")
-    _texel_coord(L, P, 0, s, sizes[0], ws, rect)
+    _texel_coord(setup, L, P, 0, s, sizes[0], ws, rect)
     if dims >= 2:
-        _texel_coord(L, P, 1, t, sizes[1], wt, rect)
+        _texel_coord(setup, L, P, 1, t, sizes[1], wt, rect)
     if dims == 3:
-        _texel_coord(L, P, 2, r, sizes[2], wr, False)
+        _texel_coord(setup, L, P, 2, r, sizes[2], wr, False)
 
     inside = _inside(key)
 
@@ -227,18 +207,16 @@ def lookup_lane(key: SamplerKey, P: str, s: str, t: str, r: str, lod: str | None
             row = f"{P}row{len(rows)}"
             rows.append(row)
             # a non-negative row: an unsigned index needs no wraparound test
-            out = [f"{row} = np.uint64({P}off + ({k} * {P}h + {j}) * {P}w + {i})"]
+            out = [f"{row} = np.uint64(tx_texel_offset({P}off, {P}w, {P}h, 0, 0, 0, {i}, {j}, "
+                   f"{k}))"]
             vals = []
             for c in range(key.ncomp):
                 stored = f"{P}tx[{row}, {c}]"
                 vals.append(f"TEX_UNORM8[{stored}]" if key.storage == "u8" else stored)
             return out, vals
-        cond = (f"{i} < 0 or {i} >= {P}w or {j} < 0 or {j} >= {P}h or {k} < 0 or "
-                f"{k} >= {P}d")
         row = f"{P}row{len(rows)}"
         rows.append(row)
-        out = [f"if {cond}:", f"    {row} = np.int64(-1)", "else:",
-               f"    {row} = {P}off + ({k} * {P}h + {j}) * {P}w + {i}"]
+        out = [f"{row} = tx_texel_row({P}off, {P}w, {P}h, {P}d, 0, 0, 0, {i}, {j}, {k})"]
         vals = []
         for c in range(key.ncomp):
             stored = f"{P}tx[{row}, {c}]"
@@ -266,15 +244,13 @@ def lookup_lane(key: SamplerKey, P: str, s: str, t: str, r: str, lod: str | None
             return B
         _linear(B, P, 0, sizes[0], ws, key.weight_bits, inside)
         if dims == 1:
-            B.append(f"{P}wa = F1 - {P}al0")
             s0, v0 = fetch((f"{P}i00", "0", "0"))
             s1, v1 = fetch((f"{P}i01", "0", "0"))
             B += s0 + s1
-            B += [f"{outs[c]} = {P}wa * {v0[c]} + {P}al0 * {v1[c]}" for c in range(key.ncomp)]
+            B += [f"{outs[c]} = tx_filter1({P}al0, {v0[c]}, {v1[c]})" for c in range(key.ncomp)]
             return B
         _linear(B, P, 1, sizes[1], wt, key.weight_bits, inside)
-        B += [f"{P}ab00 = (F1 - {P}al0) * (F1 - {P}al1)", f"{P}ab10 = {P}al0 * (F1 - {P}al1)",
-              f"{P}ab01 = (F1 - {P}al0) * {P}al1", f"{P}ab11 = {P}al0 * {P}al1"]
+        B.append(f"{P}ab00, {P}ab10, {P}ab01, {P}ab11 = tx_weights2({P}al0, {P}al1)")
         if dims == 2:
             corners = [("0", "0"), ("1", "0"), ("0", "1"), ("1", "1")]
             fetched = []
@@ -283,29 +259,23 @@ def lookup_lane(key: SamplerKey, P: str, s: str, t: str, r: str, lod: str | None
                 B += st
                 fetched.append(vals)
             for c in range(key.ncomp):
-                B.append(f"{outs[c]} = {P}ab00 * {fetched[0][c]} + {P}ab10 * {fetched[1][c]} "
-                         f"+ {P}ab01 * {fetched[2][c]} + {P}ab11 * {fetched[3][c]}")
+                B.append(f"{outs[c]} = tx_filter2({P}ab00, {P}ab10, {P}ab01, {P}ab11, "
+                         + ", ".join(v[c] for v in fetched) + ")")
             return B
         _linear(B, P, 2, sizes[2], wr, key.weight_bits, inside)
-        B.append(f"{P}g1 = F1 - {P}al2")
-        corners = [("0", "0", "0", "ab00", "g1"), ("1", "0", "0", "ab10", "g1"),
-                   ("0", "1", "0", "ab01", "g1"), ("1", "1", "0", "ab11", "g1"),
-                   ("0", "0", "1", "ab00", "al2"), ("1", "0", "1", "ab10", "al2"),
-                   ("0", "1", "1", "ab01", "al2"), ("1", "1", "1", "ab11", "al2")]
-        wts, fetched = [], []
-        for n, (a, b, cc, ab, g) in enumerate(corners):
-            B.append(f"{P}w{n} = {P}{ab} * {P}{g}")
-            wts.append(f"{P}w{n}")
-        for a, b, cc, _, _ in corners:
+        corners = [("0", "0", "0"), ("1", "0", "0"), ("0", "1", "0"), ("1", "1", "0"),
+                   ("0", "0", "1"), ("1", "0", "1"), ("0", "1", "1"), ("1", "1", "1")]
+        wts = [f"{P}w{n}" for n in range(8)]
+        B.append(", ".join(wts) + f" = tx_weights3({P}ab00, {P}ab10, {P}ab01, {P}ab11, "
+                 f"{P}al2)")
+        fetched = []
+        for a, b, cc in corners:
             st, vals = fetch((f"{P}i0{a}", f"{P}i1{b}", f"{P}i2{cc}"))
             B += st
             fetched.append(vals)
         for c in range(key.ncomp):
-            acc = f"{P}acc{c}"
-            B.append(f"{acc} = {wts[0]} * {fetched[0][c]}")
-            for n in range(1, 8):
-                B.append(f"{acc} = {acc} + {wts[n]} * {fetched[n][c]}")
-            B.append(f"{outs[c]} = {acc}")
+            B.append(f"{outs[c]} = tx_filter3(" + ", ".join(wts) + ", "
+                     + ", ".join(v[c] for v in fetched) + ")")
         return B
 
     rows: list = []
@@ -314,9 +284,7 @@ def lookup_lane(key: SamplerKey, P: str, s: str, t: str, r: str, lod: str | None
     else:
         setup += [f"{P}lc = {P}fp[{FP_C}]", f"{P}lmin = {P}fp[{FP_MIN_LOD}]",
                   f"{P}lmax = {P}fp[{FP_MAX_LOD}]"]
-        L += [f"{P}lam = {lod}", f"if {P}lam != {P}lam:", f"    {P}lam = F0",
-              f"{P}lam = min(max({P}lam, {P}lmin), {P}lmax)",
-              f"if {P}lam <= {P}lc:"]
+        L += [f"{P}lam = tx_clamp_lambda({lod}, {P}lmin, {P}lmax)", f"if {P}lam <= {P}lc:"]
         L += ["    " + x for x in filtered(key.mag_linear)]
         L.append("else:")
         L += ["    " + x for x in filtered(key.min_linear)]
@@ -324,6 +292,6 @@ def lookup_lane(key: SamplerKey, P: str, s: str, t: str, r: str, lod: str | None
     return setup, L, [f"{P}tx", f"{P}lv", f"{P}fp"]
 
 
-#: Globals the statements of :func:`lookup_lane` use.
-ENV = {"F0": np.float32(0.0), "F1": np.float32(1.0), "F2": np.float32(2.0),
-       "FHALF": np.float32(0.5), "TEX_UNORM8": UNORM8_LUT, "np": np, "math": math}
+#: Globals the statements of :func:`lookup_lane` use: the element functions and row
+#: constants of :mod:`gpuemu.texture.semantics` and the 8-bit decode table.
+ENV = {**_sem.ENV, "TEX_UNORM8": UNORM8_LUT, "math": math}

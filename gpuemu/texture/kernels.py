@@ -1,7 +1,9 @@
 """Per-lane texture lookups as ``numba.njit`` functions, for compiled fragment kernels.
 
-The math is that of :mod:`gpuemu.texture.sampling` (GL 1.4 sections 3.8.6-3.8.9), operation
-for operation in float32, so both give bit-identical results. A kernel calls::
+The rules are the element functions and tables of :mod:`gpuemu.texture.semantics` (GL 1.4
+sections 3.8.6-3.8.9), compiled for scalars, the tables' rows read at run time from the
+packed state's codes; :mod:`gpuemu.texture.sampling` evaluates the same functions on arrays,
+so both give bit-identical results. A kernel calls::
 
     sample(texels, levels, iparams, fparams, s, t, r, lod, out)
 
@@ -18,8 +20,6 @@ operation is silently promoted to float64.
 
 from __future__ import annotations
 
-import math
-
 import numba
 import numpy as np
 
@@ -27,13 +27,11 @@ from .. import _deprecation
 from ..runtime import jit
 from ..runtime import quantizers as _quantize
 
+from . import semantics as _sem
 from .packed import (
-    COMPARE_GEQUAL, COMPARE_NONE, FILTER_LINEAR, FILTER_LINEAR_MIPMAP_LINEAR,
-    FILTER_LINEAR_MIPMAP_NEAREST, FILTER_NEAREST, FILTER_NEAREST_MIPMAP_NEAREST, FP_BORDER,
-    FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE, IP_BORDER, IP_COMPARE, IP_CUBE, IP_DIMS,
-    IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_NLEVELS, IP_Q, IP_RECT, IP_WEIGHT_BITS,
-    IP_WRAP_R, IP_WRAP_S, IP_WRAP_T, WRAP_CLAMP, WRAP_CLAMP_TO_BORDER, WRAP_CLAMP_TO_EDGE,
-    WRAP_MIRRORED_REPEAT, WRAP_REPEAT,
+    COMPARE_NONE, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE, IP_BORDER, IP_COMPARE,
+    IP_CUBE, IP_DIMS, IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_NLEVELS, IP_Q, IP_RECT,
+    IP_WEIGHT_BITS, IP_WRAP_R, IP_WRAP_S, IP_WRAP_T,
 )
 
 F0 = np.float32(0.0)
@@ -48,71 +46,57 @@ F2 = np.float32(2.0)
 _jit = jit(fastmath=False, nogil=True, error_model="numpy")
 
 
+_WRAP_FOLD = _sem.WRAP_FOLD
+_WRAP_MIRROR = _sem.WRAP_MIRROR
+_WRAP_CLAMPS = _sem.WRAP_CLAMPS
+_WRAP_LO = _sem.WRAP_LO
+_WRAP_HI = _sem.WRAP_HI
+_WRAP_INDEX_MOD = _sem.WRAP_INDEX_MOD
+_FILTER_IS_LINEAR = _sem.FILTER_IS_LINEAR
+_FILTER_MIPMAP = _sem.FILTER_MIPMAP
+_MIP_NONE = _sem.MIP_NONE
+_MIP_NEAREST = _sem.MIP_NEAREST
+_wrap_coord = _sem.wrap_coord
+_clamp_lambda = _sem.clamp_lambda
+_nearest_level = _sem.nearest_level
+_linear_levels = _sem.linear_levels
+_compare_reference = _sem.compare_reference
+_compare_sign = _sem.compare_sign
+_compare_texel = _sem.compare_texel
+_weights2 = _sem.weights2
+_weights3 = _sem.weights3
+_filter1 = _sem.filter1
+_filter2 = _sem.filter2
+_filter3 = _sem.filter3
+_mix_levels = _sem.mix_levels
+_linear_axis = _sem.linear_axis
+_texel_row = _sem.texel_row
+
+
 @_jit
 def texel_coord(s, n, wrap, rect):
-    """Wrap one coordinate and scale it to texel space (3.8.7, u = 2^n s), float32."""
-    if s != s:
-        s = F0
-    nf = np.float32(n)
-    if rect:
-        u = s
-    else:
-        if wrap == WRAP_REPEAT or wrap == WRAP_MIRRORED_REPEAT:
-            if not math.isfinite(s):
-                s = F0
-            fl = np.floor(s)
-            f = s - fl
-            if wrap == WRAP_MIRRORED_REPEAT:
-                odd = fl - F2 * np.floor(fl * FHALF)
-                if odd != F0:
-                    f = F1 - f
-            s = f
-        u = s * nf
-    if wrap == WRAP_CLAMP:
-        u = min(max(u, F0), nf)
-    elif wrap == WRAP_CLAMP_TO_EDGE or wrap == WRAP_MIRRORED_REPEAT:
-        u = min(max(u, FHALF), nf - FHALF)
-    elif wrap == WRAP_CLAMP_TO_BORDER:
-        u = min(max(u, -FHALF), nf + FHALF)
-    return u
+    """Wrap one coordinate and scale it to texel space (3.8.7, u = 2^n s), float32: the
+    :data:`~gpuemu.texture.semantics.WRAPS` row of the WRAP_* code ``wrap``."""
+    return _wrap_coord(s, np.float32(n), _WRAP_FOLD[wrap], _WRAP_MIRROR[wrap],
+                       _WRAP_CLAMPS[wrap], _WRAP_LO[wrap], _WRAP_HI[wrap], rect)
 
 
-@_jit
-def nearest_index(u, n):
-    """Equation 3.19: floor(u), and 2^n - 1 (rectangles: ws - 1) where s = 1."""
-    if u == np.float32(n):
-        return n - 1
-    return np.int64(np.floor(u))
-
+#: Equation 3.19 (:func:`gpuemu.texture.semantics.nearest_index`), compiled.
+nearest_index = _jit(_sem.nearest_index)
 
 #: Filter weights rounded to ``bits`` fraction bits (FAITHFULNESS 81): the one definition of
 #: :mod:`gpuemu.runtime.quantizers`, compiled.
 quantize_weight = _jit(_quantize.quantize_weight)
 
-
-@_jit
-def texel_row(off, w, h, d, bs, bsy, bsz, i, j, k):
-    """Row in ``texels`` of texel (i, j, k) of an image, or -1 where 3.8.8 uses the border
-    values instead (i < -bs, i >= w + bs, and likewise for j, k on the axes the image has)."""
-    if i < -bs or i >= w + bs or j < -bsy or j >= h + bsy or k < -bsz or k >= d + bsz:
-        return np.int64(-1)
-    return off + ((k + bsz) * (h + 2 * bsy) + (j + bsy)) * (w + 2 * bs) + (i + bs)
+#: Row of a texel or -1 for the border (:func:`gpuemu.texture.semantics.texel_row`), compiled.
+texel_row = _jit(_sem.texel_row)
 
 
 @_jit
 def linear_axis(u, n, wrap, bits):
-    """LINEAR along one axis: (i0, i1, alpha) with i0 = floor(u - 1/2), alpha = frac(u - 1/2),
-    both indices modulo n under REPEAT."""
-    a0 = u - FHALF
-    fi = np.floor(a0)
-    alpha = quantize_weight(a0 - fi, bits)
-    i0 = np.int64(fi)
-    if wrap == WRAP_REPEAT:
-        i0 = i0 % n
-        i1 = (i0 + 1) % n
-    else:
-        i1 = i0 + 1
-    return i0, i1, alpha
+    """LINEAR along one axis (:func:`gpuemu.texture.semantics.linear_axis` for the WRAP_*
+    code ``wrap``): (i0, i1, alpha)."""
+    return _linear_axis(u, n, _WRAP_INDEX_MOD[wrap], bits)
 
 
 @_jit
@@ -165,47 +149,33 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
     if iparams[IP_CUBE] != 0:
         face, s, t = cube_face(s, t, r)
     first = face * iparams[IP_NLEVELS]
-    lam = lod
-    if lam != lam:
-        lam = F0
-    lam = min(max(lam, fparams[FP_MIN_LOD]), fparams[FP_MAX_LOD])
+    lam = _clamp_lambda(lod, fparams[FP_MIN_LOD], fparams[FP_MAX_LOD])
     bits = iparams[IP_WEIGHT_BITS]
 
-    # which image(s) and filter: magnification, single level, or a pair of levels
+    # which image(s) and filter (the FILTERS rows): magnification, single level, or a pair
+    # of levels
     nimg = 1
     f = F0
     if lam <= fparams[FP_C]:
         image = first
-        linear = iparams[IP_MAG_FILTER] == FILTER_LINEAR
+        linear = _FILTER_IS_LINEAR[iparams[IP_MAG_FILTER]]
     else:
         minf = iparams[IP_MIN_FILTER]
-        if minf == FILTER_NEAREST or minf == FILTER_LINEAR:
+        linear = _FILTER_IS_LINEAR[minf]
+        mip = _FILTER_MIPMAP[minf]
+        if mip == _MIP_NONE:
             image = first
-            linear = minf == FILTER_LINEAR
         else:
             base = iparams[IP_BASE]
             q = iparams[IP_Q]
-            qf = np.float32(q)
-            x = np.float32(base) + lam
-            if minf == FILTER_NEAREST_MIPMAP_NEAREST or minf == FILTER_LINEAR_MIPMAP_NEAREST:
-                linear = minf == FILTER_LINEAR_MIPMAP_NEAREST
-                if lam <= FHALF:
-                    dlev = base
-                elif x <= qf + FHALF:
-                    dlev = np.int64(np.ceil(x + FHALF)) - 1
-                else:
-                    dlev = q
-                image = first + dlev - base
+            if mip == _MIP_NEAREST:
+                image = first + _nearest_level(lam, base, q) - base
             else:
-                linear = minf == FILTER_LINEAR_MIPMAP_LINEAR
-                if x >= qf:
-                    # d1 = d2 = q: the blend of a level with itself is that level
-                    image = first + q - base
-                else:
-                    image = first + np.int64(np.floor(x)) - base
+                # at or above q: d1 = d2 = q, the blend of a level with itself is that level
+                d1, two, f = _linear_levels(lam, base, q, bits)
+                image = first + d1 - base
+                if two:
                     nimg = 2
-                    f = quantize_weight(lam - np.floor(lam), bits)
-    g = F1 - f
 
     dims = iparams[IP_DIMS]
     rect = iparams[IP_RECT] != 0
@@ -223,8 +193,8 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
     # as fast as before the comparison existed: helper calls, or sgn computed before ref,
     # made every lookup about twice as slow (LLVM's choices on the whole function).
     cmp = iparams[IP_COMPARE] if dims < 3 else COMPARE_NONE
-    ref = min(r, F1) if r > F0 else F0
-    sgn = np.float32(-1.0) if cmp == COMPARE_GEQUAL else F1
+    ref = _compare_reference(r)
+    sgn = _compare_sign(cmp)
     sref = sgn * ref
     for level_pass in range(nimg):
         img = image + level_pass
@@ -243,43 +213,39 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
             if cmp != COMPARE_NONE:
                 # a depth texture has one component
                 dt = texels[row, 0] if row >= 0 else fparams[FP_BORDER]
-                tau = F1 if sref <= sgn * dt else F0
-                out[0] = tau if level_pass == 0 else g * out[0] + f * tau
+                tau = _compare_texel(sref, sgn, dt)
+                out[0] = tau if level_pass == 0 else _mix_levels(f, out[0], tau)
                 continue
             for c in range(ncomp):
                 tau = texels[row, c] if row >= 0 else fparams[FP_BORDER + c]
                 if level_pass == 0:
                     out[c] = tau
                 else:
-                    out[c] = g * out[c] + f * tau
+                    out[c] = _mix_levels(f, out[c], tau)
             continue
         i0, i1, alpha = linear_axis(uu, w, ws, bits)
         if dims == 1:
             r0 = texel_row(off, w, h, d, bs, bsy, bsz, i0, 0, 0)
             r1 = texel_row(off, w, h, d, bs, bsy, bsz, i1, 0, 0)
-            wa = F1 - alpha
             if cmp != COMPARE_NONE:
                 b = fparams[FP_BORDER]
-                t0 = (F1 if sref <= sgn * (texels[r0, 0] if r0 >= 0 else b) else F0)
-                t1 = (F1 if sref <= sgn * (texels[r1, 0] if r1 >= 0 else b) else F0)
-                tau = wa * t0 + alpha * t1
-                out[0] = tau if level_pass == 0 else g * out[0] + f * tau
+                t0 = _compare_texel(sref, sgn, texels[r0, 0] if r0 >= 0 else b)
+                t1 = _compare_texel(sref, sgn, texels[r1, 0] if r1 >= 0 else b)
+                tau = _filter1(alpha, t0, t1)
+                out[0] = tau if level_pass == 0 else _mix_levels(f, out[0], tau)
                 continue
             for c in range(ncomp):
                 b = fparams[FP_BORDER + c]
                 t0 = texels[r0, c] if r0 >= 0 else b
                 t1 = texels[r1, c] if r1 >= 0 else b
-                tau = wa * t0 + alpha * t1
+                tau = _filter1(alpha, t0, t1)
                 if level_pass == 0:
                     out[c] = tau
                 else:
-                    out[c] = g * out[c] + f * tau
+                    out[c] = _mix_levels(f, out[c], tau)
             continue
         j0, j1, beta = linear_axis(vv, h, wt, bits)
-        ab00 = (F1 - alpha) * (F1 - beta)
-        ab10 = alpha * (F1 - beta)
-        ab01 = (F1 - alpha) * beta
-        ab11 = alpha * beta
+        ab00, ab10, ab01, ab11 = _weights2(alpha, beta)
         if dims == 2:
             r00 = texel_row(off, w, h, d, bs, bsy, bsz, i0, j0, 0)
             r10 = texel_row(off, w, h, d, bs, bsy, bsz, i1, j0, 0)
@@ -287,12 +253,12 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
             r11 = texel_row(off, w, h, d, bs, bsy, bsz, i1, j1, 0)
             if cmp != COMPARE_NONE:
                 b = fparams[FP_BORDER]
-                t00 = (F1 if sref <= sgn * (texels[r00, 0] if r00 >= 0 else b) else F0)
-                t10 = (F1 if sref <= sgn * (texels[r10, 0] if r10 >= 0 else b) else F0)
-                t01 = (F1 if sref <= sgn * (texels[r01, 0] if r01 >= 0 else b) else F0)
-                t11 = (F1 if sref <= sgn * (texels[r11, 0] if r11 >= 0 else b) else F0)
-                tau = ab00 * t00 + ab10 * t10 + ab01 * t01 + ab11 * t11
-                out[0] = tau if level_pass == 0 else g * out[0] + f * tau
+                t00 = _compare_texel(sref, sgn, texels[r00, 0] if r00 >= 0 else b)
+                t10 = _compare_texel(sref, sgn, texels[r10, 0] if r10 >= 0 else b)
+                t01 = _compare_texel(sref, sgn, texels[r01, 0] if r01 >= 0 else b)
+                t11 = _compare_texel(sref, sgn, texels[r11, 0] if r11 >= 0 else b)
+                tau = _filter2(ab00, ab10, ab01, ab11, t00, t10, t01, t11)
+                out[0] = tau if level_pass == 0 else _mix_levels(f, out[0], tau)
                 continue
             for c in range(ncomp):
                 b = fparams[FP_BORDER + c]
@@ -300,22 +266,15 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
                 t10 = texels[r10, c] if r10 >= 0 else b
                 t01 = texels[r01, c] if r01 >= 0 else b
                 t11 = texels[r11, c] if r11 >= 0 else b
-                tau = ab00 * t00 + ab10 * t10 + ab01 * t01 + ab11 * t11
+                tau = _filter2(ab00, ab10, ab01, ab11, t00, t10, t01, t11)
                 if level_pass == 0:
                     out[c] = tau
                 else:
-                    out[c] = g * out[c] + f * tau
+                    out[c] = _mix_levels(f, out[c], tau)
             continue
         k0, k1, gamma = linear_axis(xx, d, wr, bits)
-        g1 = F1 - gamma
-        w000 = ab00 * g1
-        w100 = ab10 * g1
-        w010 = ab01 * g1
-        w110 = ab11 * g1
-        w001 = ab00 * gamma
-        w101 = ab10 * gamma
-        w011 = ab01 * gamma
-        w111 = ab11 * gamma
+        w000, w100, w010, w110, w001, w101, w011, w111 = _weights3(ab00, ab10, ab01, ab11,
+                                                                   gamma)
         r000 = texel_row(off, w, h, d, bs, bsy, bsz, i0, j0, k0)
         r100 = texel_row(off, w, h, d, bs, bsy, bsz, i1, j0, k0)
         r010 = texel_row(off, w, h, d, bs, bsy, bsz, i0, j1, k0)
@@ -326,18 +285,19 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
         r111 = texel_row(off, w, h, d, bs, bsy, bsz, i1, j1, k1)
         for c in range(ncomp):
             b = fparams[FP_BORDER + c]
-            acc = w000 * (texels[r000, c] if r000 >= 0 else b)
-            acc = acc + w100 * (texels[r100, c] if r100 >= 0 else b)
-            acc = acc + w010 * (texels[r010, c] if r010 >= 0 else b)
-            acc = acc + w110 * (texels[r110, c] if r110 >= 0 else b)
-            acc = acc + w001 * (texels[r001, c] if r001 >= 0 else b)
-            acc = acc + w101 * (texels[r101, c] if r101 >= 0 else b)
-            acc = acc + w011 * (texels[r011, c] if r011 >= 0 else b)
-            acc = acc + w111 * (texels[r111, c] if r111 >= 0 else b)
+            acc = _filter3(w000, w100, w010, w110, w001, w101, w011, w111,
+                           texels[r000, c] if r000 >= 0 else b,
+                           texels[r100, c] if r100 >= 0 else b,
+                           texels[r010, c] if r010 >= 0 else b,
+                           texels[r110, c] if r110 >= 0 else b,
+                           texels[r001, c] if r001 >= 0 else b,
+                           texels[r101, c] if r101 >= 0 else b,
+                           texels[r011, c] if r011 >= 0 else b,
+                           texels[r111, c] if r111 >= 0 else b)
             if level_pass == 0:
                 out[c] = acc
             else:
-                out[c] = g * out[c] + f * acc
+                out[c] = _mix_levels(f, out[c], acc)
 
 
 #: :func:`sample` inlined into its caller at Numba IR level (``inline="always"``): no call

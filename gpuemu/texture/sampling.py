@@ -1,8 +1,12 @@
-"""Vectorised NumPy texture lookups over a :class:`PackedTexture` (GL 1.4 3.8.6-3.8.9).
+"""Vectorised NumPy texture lookups over a :class:`PackedTexture` (GL 1.4 3.8.6-3.8.9): the
+reference sampler.
 
-Operation for operation the same float32 math as :mod:`gpuemu.texture.kernels`, applied to
-arrays of lanes. Lanes are split by what their lookup needs (NEAREST lanes never compute
-weights; only lanes between two mipmap levels fetch a second level).
+The rules (wrap modes, texel fetch with border, NEAREST / LINEAR, level selection, depth
+comparison) are the element functions and tables of :mod:`gpuemu.texture.semantics`,
+evaluated here on arrays of lanes with the texture's state as Python values; the compiled
+samplers (:mod:`gpuemu.texture.kernels`, :mod:`gpuemu.texture.codegen`) compile the same
+functions. Lanes are split by what their lookup needs (NEAREST lanes never compute weights;
+only lanes between two mipmap levels fetch a second level).
 """
 
 from __future__ import annotations
@@ -12,13 +16,11 @@ import numpy as np
 from .._deprecation import renamed
 from ..runtime.quantizers import quantize_weight
 
+from . import semantics as sem
 from .packed import (
-    COMPARE_GEQUAL, COMPARE_NONE, FILTER_LINEAR, FILTER_LINEAR_MIPMAP_LINEAR,
-    FILTER_LINEAR_MIPMAP_NEAREST, FILTER_NEAREST, FILTER_NEAREST_MIPMAP_NEAREST, FP_BORDER,
-    FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE, IP_BORDER, IP_COMPARE, IP_CUBE, IP_DIMS,
-    IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_NLEVELS, IP_Q, IP_RECT, IP_WEIGHT_BITS,
-    IP_WRAP_R, IP_WRAP_S, IP_WRAP_T, WRAP_CLAMP, WRAP_CLAMP_TO_BORDER, WRAP_CLAMP_TO_EDGE,
-    WRAP_MIRRORED_REPEAT, WRAP_REPEAT,
+    COMPARE_NONE, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE, IP_BORDER, IP_COMPARE,
+    IP_CUBE, IP_DIMS, IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_NLEVELS, IP_Q, IP_RECT,
+    IP_WEIGHT_BITS, IP_WRAP_R, IP_WRAP_S, IP_WRAP_T,
     PackedTexture,
 )
 
@@ -47,39 +49,20 @@ def texel_coord(s: np.ndarray, n: np.ndarray, wrap: int, rect: bool) -> np.ndarr
     float32 (N,)
         NaN coordinates are taken as 0; infinite ones as 0 under REPEAT and MIRRORED_REPEAT.
     """
-    s = np.where(np.isnan(s), F0, s)
-    nf = n.astype(np.float32)
-    if rect:
-        u = s
-    else:
-        if wrap == WRAP_REPEAT or wrap == WRAP_MIRRORED_REPEAT:
-            s = np.where(np.isfinite(s), s, F0)
-            fl = np.floor(s)
-            f = s - fl
-            if wrap == WRAP_MIRRORED_REPEAT:
-                odd = fl - F2 * np.floor(fl * FHALF)
-                f = np.where(odd != F0, F1 - f, f)
-            s = f
-        with np.errstate(over="ignore"):
-            u = s * nf
-    if wrap == WRAP_CLAMP:
-        u = np.minimum(np.maximum(u, F0), nf)
-    elif wrap == WRAP_CLAMP_TO_EDGE or wrap == WRAP_MIRRORED_REPEAT:
-        u = np.minimum(np.maximum(u, FHALF), nf - FHALF)
-    elif wrap == WRAP_CLAMP_TO_BORDER:
-        u = np.minimum(np.maximum(u, -FHALF), nf + FHALF)
-    return u
+    row = sem.WRAPS[wrap]
+    with np.errstate(over="ignore"):
+        return sem.wrap_coord(s, n.astype(np.float32), row.fold, row.mirror, row.clamp,
+                              row.lo, row.hi, bool(rect))
 
 
 def nearest_index(u: np.ndarray, n: np.ndarray) -> np.ndarray:
     """Equation 3.19: floor(u), and n - 1 where u = n (s = 1). int64 (N,)."""
-    return np.where(u == n.astype(np.float32), n - 1, np.floor(u).astype(np.int64))
+    return sem.nearest_index(u, n)
 
 
 def compare_reference(r: np.ndarray) -> np.ndarray:
     """R of 3.8.14: the r coordinate clamped to [0, 1], NaN taken as 0. float32 (N,)."""
-    r = np.asarray(r, np.float32)
-    return np.where(r > F0, np.minimum(r, F1), F0).astype(np.float32)
+    return sem.compare_reference(np.asarray(r, np.float32)).astype(np.float32)
 
 
 def shadow_compare(dt: np.ndarray, ref: np.ndarray, mode: int) -> np.ndarray:
@@ -87,16 +70,15 @@ def shadow_compare(dt: np.ndarray, ref: np.ndarray, mode: int) -> np.ndarray:
 
     dt float32 (N, 1), ref float32 (N,), mode a COMPARE_* code other than NONE. As in the
     kernels, R >= Dt is evaluated as -R <= -Dt (exact: both are finite, in [0, 1])."""
-    sgn = np.float32(-1.0) if mode == COMPARE_GEQUAL else F1
-    return np.where((sgn * ref)[:, None] <= sgn * dt, F1, F0)
+    sgn = sem.compare_sign(mode)
+    return sem.compare_texel((sgn * ref)[:, None], sgn, dt)
 
 
 def _fetch(p: PackedTexture, off, w, h, d, bs, bsy, bsz, i, j, k, ref=None) -> np.ndarray:
     """Texels (N, C) at integer (i, j, k) per lane, border values outside the image; each
     compared with ``ref`` (float32 (N,)) unless it is None (see :mod:`.packed`)."""
-    outside = ((i < -bs) | (i >= w + bs) | (j < -bsy) | (j >= h + bsy)
-               | (k < -bsz) | (k >= d + bsz))
-    row = off + ((k + bsz) * (h + 2 * bsy) + (j + bsy)) * (w + 2 * bs) + (i + bs)
+    row = sem.texel_row(off, w, h, d, bs, bsy, bsz, i, j, k)
+    outside = row < 0
     row = np.where(outside, 0, row)
     ncomp = int(p.iparams[IP_NCOMP])
     vals = p.texels[row]
@@ -152,56 +134,24 @@ def sample_image(p: PackedTexture, image: np.ndarray, linear: bool, s: np.ndarra
         return _fetch(p, off, w, h, d, bs, bsy, bsz, i, j, k, ref)
 
     bits = int(ip[IP_WEIGHT_BITS])
-    a0 = u - FHALF
-    fi = np.floor(a0)
-    alpha = quantize_weight(a0 - fi, bits)[:, None]
-    i0 = fi.astype(np.int64)
-    if ws == WRAP_REPEAT:
-        i0 = i0 % w
-        i1 = (i0 + 1) % w
-    else:
-        i1 = i0 + 1
+    i0, i1, alpha = sem.linear_axis(u, w, sem.WRAPS[ws].index_mod, bits)
+    alpha = alpha[:, None]
 
     def tex(i, j, k):
         return _fetch(p, off, w, h, d, bs, bsy, bsz, i, j, k, ref)
 
     if dims == 1:
-        return (F1 - alpha) * tex(i0, zero_i, zero_i) + alpha * tex(i1, zero_i, zero_i)
-    b0 = v - FHALF
-    fj = np.floor(b0)
-    beta = quantize_weight(b0 - fj, bits)[:, None]
-    j0 = fj.astype(np.int64)
-    if wt == WRAP_REPEAT:
-        j0 = j0 % h
-        j1 = (j0 + 1) % h
-    else:
-        j1 = j0 + 1
-    ab00 = (F1 - alpha) * (F1 - beta)
-    ab10 = alpha * (F1 - beta)
-    ab01 = (F1 - alpha) * beta
-    ab11 = alpha * beta
+        return sem.filter1(alpha, tex(i0, zero_i, zero_i), tex(i1, zero_i, zero_i))
+    j0, j1, beta = sem.linear_axis(v, h, sem.WRAPS[wt].index_mod, bits)
+    ab = sem.weights2(alpha, beta[:, None])
     if dims == 2:
-        return (ab00 * tex(i0, j0, zero_i) + ab10 * tex(i1, j0, zero_i)
-                + ab01 * tex(i0, j1, zero_i) + ab11 * tex(i1, j1, zero_i))
-    g0 = x - FHALF
-    fk = np.floor(g0)
-    gamma = quantize_weight(g0 - fk, bits)[:, None]
-    k0 = fk.astype(np.int64)
-    if wr == WRAP_REPEAT:
-        k0 = k0 % d
-        k1 = (k0 + 1) % d
-    else:
-        k1 = k0 + 1
-    g1 = F1 - gamma
-    acc = (ab00 * g1) * tex(i0, j0, k0)
-    acc = acc + (ab10 * g1) * tex(i1, j0, k0)
-    acc = acc + (ab01 * g1) * tex(i0, j1, k0)
-    acc = acc + (ab11 * g1) * tex(i1, j1, k0)
-    acc = acc + (ab00 * gamma) * tex(i0, j0, k1)
-    acc = acc + (ab10 * gamma) * tex(i1, j0, k1)
-    acc = acc + (ab01 * gamma) * tex(i0, j1, k1)
-    acc = acc + (ab11 * gamma) * tex(i1, j1, k1)
-    return acc
+        return sem.filter2(*ab, tex(i0, j0, zero_i), tex(i1, j0, zero_i), tex(i0, j1, zero_i),
+                           tex(i1, j1, zero_i))
+    k0, k1, gamma = sem.linear_axis(x, d, sem.WRAPS[wr].index_mod, bits)
+    wts = sem.weights3(*ab, gamma[:, None])
+    return sem.filter3(*wts, tex(i0, j0, k0), tex(i1, j0, k0), tex(i0, j1, k0),
+                       tex(i1, j1, k0), tex(i0, j0, k1), tex(i1, j0, k1), tex(i0, j1, k1),
+                       tex(i1, j1, k1))
 
 
 def cube_face(rx: np.ndarray, ry: np.ndarray, rz: np.ndarray):
@@ -259,53 +209,40 @@ def sample(p: PackedTexture, coords: np.ndarray, lod: np.ndarray | None = None) 
         lam = np.zeros(n, dtype=np.float32)
     else:
         lam = np.asarray(lod, dtype=np.float32).reshape(n)
-        lam = np.where(np.isnan(lam), F0, lam)
-    lam = np.minimum(np.maximum(lam, fp[FP_MIN_LOD]), fp[FP_MAX_LOD])
+    lam = sem.clamp_lambda(lam, fp[FP_MIN_LOD], fp[FP_MAX_LOD])
     out = np.empty((n, ncomp), dtype=np.float32)
 
     mag = lam <= fp[FP_C]
-    minf = int(ip[IP_MIN_FILTER])
+    minf = sem.FILTERS[int(ip[IP_MIN_FILTER])]
     # (lanes, image index, linear?) groups, and lanes blended between two levels
     groups: list[tuple[np.ndarray, np.ndarray, bool]] = []
     if mag.any():
         idx = np.nonzero(mag)[0]
-        groups.append((idx, first[idx], int(ip[IP_MAG_FILTER]) == FILTER_LINEAR))
+        groups.append((idx, first[idx], sem.FILTERS[int(ip[IP_MAG_FILTER])].linear))
     mini = np.nonzero(~mag)[0]
     blend = None
     if mini.size:
-        if minf in (FILTER_NEAREST, FILTER_LINEAR):
-            groups.append((mini, first[mini], minf == FILTER_LINEAR))
+        base, q = int(ip[IP_BASE]), int(ip[IP_Q])
+        if minf.mipmap == sem.MIP_NONE:
+            groups.append((mini, first[mini], minf.linear))
+        elif minf.mipmap == sem.MIP_NEAREST:
+            dlev = sem.nearest_level(lam[mini], base, q)
+            groups.append((mini, first[mini] + dlev - base, minf.linear))
         else:
-            base, q = int(ip[IP_BASE]), int(ip[IP_Q])
-            bf, qf = np.float32(base), np.float32(q)
-            lm = lam[mini]
-            x = bf + lm
-            if minf in (FILTER_NEAREST_MIPMAP_NEAREST, FILTER_LINEAR_MIPMAP_NEAREST):
-                # the minimum only keeps the unused branch of where() castable
-                near = np.ceil(np.minimum(x, qf + FHALF) + FHALF).astype(np.int64) - 1
-                dlev = np.where(lm <= FHALF, base, np.where(x <= qf + FHALF, near, q))
-                groups.append((mini, first[mini] + dlev - base,
-                               minf == FILTER_LINEAR_MIPMAP_NEAREST))
-            else:
-                linear = minf == FILTER_LINEAR_MIPMAP_LINEAR
-                top = x >= qf
-                ti = mini[top]
-                if ti.size:
-                    groups.append((ti, first[ti] + q - base, linear))
-                bi = mini[~top]
-                if bi.size:
-                    d1 = np.floor(x[~top]).astype(np.int64)
-                    img1 = first[bi] + d1 - base
-                    lb = lam[bi]
-                    f = quantize_weight(lb - np.floor(lb), int(ip[IP_WEIGHT_BITS]))[:, None]
-                    blend = (bi, img1, linear, f)
+            d1, two, f = sem.linear_levels(lam[mini], base, q, int(ip[IP_WEIGHT_BITS]))
+            ti = mini[~two]
+            if ti.size:
+                groups.append((ti, first[ti] + q - base, minf.linear))
+            bi = mini[two]
+            if bi.size:
+                blend = (bi, first[bi] + d1[two] - base, minf.linear, f[two][:, None])
     for idx, image, linear in groups:
         out[idx] = sample_image(p, image, linear, s[idx], t[idx], r[idx])
     if blend is not None:
         bi, img1, linear, f = blend
         tau1 = sample_image(p, img1, linear, s[bi], t[bi], r[bi])
         tau2 = sample_image(p, img1 + 1, linear, s[bi], t[bi], r[bi])
-        out[bi] = (F1 - f) * tau1 + f * tau2
+        out[bi] = sem.mix_levels(f, tau1, tau2)
     return out
 
 
