@@ -29,7 +29,7 @@ from ..runtime import quantizers as _quantize
 
 from . import semantics as _sem
 from .packed import (
-    COMPARE_NONE, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE, IP_BORDER, IP_COMPARE,
+    COMPARE_GEQUAL, COMPARE_NONE, FP_BORDER, FP_C, FP_MAX_LOD, FP_MIN_LOD, IP_BASE, IP_BORDER, IP_COMPARE,
     IP_CUBE, IP_DIMS, IP_MAG_FILTER, IP_MIN_FILTER, IP_NCOMP, IP_NLEVELS, IP_Q, IP_RECT,
     IP_WEIGHT_BITS, IP_WRAP_R, IP_WRAP_S, IP_WRAP_T,
 )
@@ -60,8 +60,6 @@ _wrap_coord = _sem.wrap_coord
 _clamp_lambda = _sem.clamp_lambda
 _nearest_level = _sem.nearest_level
 _linear_levels = _sem.linear_levels
-_compare_reference = _sem.compare_reference
-_compare_sign = _sem.compare_sign
 _compare_texel = _sem.compare_texel
 _weights2 = _sem.weights2
 _weights3 = _sem.weights3
@@ -191,10 +189,13 @@ def sample(texels, levels, iparams, fparams, s, t, r, lod, out):
     # as 0). R >= Dt is written -R <= -Dt (exact for these finite values), one expression
     # for both functions. This exact form and order is measured to keep the other lookups
     # as fast as before the comparison existed: helper calls, or sgn computed before ref,
-    # made every lookup about twice as slow (LLVM's choices on the whole function).
+    # made every lookup about twice as slow (LLVM's choices on the whole function). So R and
+    # the sign stay written out here: they are semantics.compare_reference and compare_sign
+    # (the bit-identity tests of test_shadow.py compare them with the NumPy sampler); the
+    # element functions in their place looked 5-10 % slower in (noisy) measurements.
     cmp = iparams[IP_COMPARE] if dims < 3 else COMPARE_NONE
-    ref = _compare_reference(r)
-    sgn = _compare_sign(cmp)
+    ref = min(r, F1) if r > F0 else F0
+    sgn = np.float32(-1.0) if cmp == COMPARE_GEQUAL else F1
     sref = sgn * ref
     for level_pass in range(nimg):
         img = image + level_pass
