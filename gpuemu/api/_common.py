@@ -9,8 +9,8 @@ import numpy as np
 from .. import gl
 from ..errors import GLError
 
-__all__ = ["gl_command", "enum_name", "Call", "enum", "bits", "enum_value", "bool_value",
-           "signed_int_to_float", "values_of"]
+__all__ = ["gl_command", "inside_begin", "any_enum_name", "enum_name", "Call", "enum", "bits",
+           "enum_value", "bool_value", "signed_int_to_float", "values_of"]
 
 
 def enum_name(v) -> str:
@@ -20,15 +20,25 @@ def enum_name(v) -> str:
         return repr(v)
 
 
+def any_enum_name(v) -> str:
+    """The enumerant's name, or ``repr(v)`` for a value that is none (error messages)."""
+    try:
+        return gl.name(v)
+    except Exception:  # noqa: BLE001 - any non-enum value just prints as is
+        return repr(v)
+
+
 def gl_command(fn):
-    """A GL command of an extension: between Begin and End it is INVALID_OPERATION (GL 1.4
-    2.6.3); a GLError is recorded by the context (GetError), or raised in strict mode, and
-    the command has no other effect (2.5)."""
+    """Wrap a GL command: GLError -> error flag (or raise in strict mode); inside Begin/End
+    only the commands marked :func:`inside_begin` are allowed (GL 1.4 2.6.3); a GLError is
+    recorded by the context (GetError), or raised in strict mode, and the command has no
+    other effect (2.5)."""
+    allowed_inside = getattr(fn, "_inside_begin", False)
 
     @functools.wraps(fn)
     def wrapper(self, *args, **kwargs):
         try:
-            if self._in_begin:
+            if self._in_begin and not allowed_inside:
                 raise GLError(gl.INVALID_OPERATION,
                               f"{fn.__name__} is not allowed between Begin and End")
             return fn(self, *args, **kwargs)
@@ -36,7 +46,14 @@ def gl_command(fn):
             self._record(e)
             return None
 
+    wrapper._gl_command = True
     return wrapper
+
+
+def inside_begin(fn):
+    """Mark a command as allowed between Begin and End (apply below :func:`gl_command`)."""
+    fn._inside_begin = True
+    return fn
 
 
 @dataclass(frozen=True)
