@@ -184,3 +184,37 @@ def test_models_import_no_path():
            if m.startswith("celproj.projection.models")
            for t, _, line in imports_of(m) if t.startswith("celproj.projection.paths")]
     assert not bad, "\n".join(bad)
+
+
+#: The pipeline driver runs a draw from a DrawState and the draw's inputs: it never sees the
+#: GL context (docs/architecture.md, "Pipeline").
+DRIVER = ("gpuemu.pipeline.driver", "gpuemu.pipeline.driver_fused",
+          "gpuemu.pipeline.driver_prims", "gpuemu.pipeline.draw_state")
+
+
+def _reachable(start: str) -> set:
+    graph, seen, todo = _graph(), set(), [start]
+    while todo:
+        m = todo.pop()
+        if m in seen:
+            continue
+        seen.add(m)
+        todo.extend(graph.get(m, ()))
+    return seen
+
+
+def test_the_driver_never_imports_the_context():
+    for m in DRIVER:
+        assert m in MODULES
+        bad = sorted(t for t in _reachable(m) if t == "gpuemu.context"
+                     or t == "gpuemu.api" or t.startswith("gpuemu.api."))
+        assert not bad, f"{m} reaches {bad}"
+
+
+def test_the_driver_never_names_the_context():
+    # nor does it take one as an argument (a name, not an import, would hide it from the walk)
+    for m in DRIVER:
+        tree = ast.parse(MODULES[m][0].read_text(encoding="utf-8"))
+        names = {n.id for n in ast.walk(tree) if isinstance(n, ast.Name)} | \
+            {n.arg for n in ast.walk(tree) if isinstance(n, ast.arg)}
+        assert not names & {"Context", "ctx", "context"}, m

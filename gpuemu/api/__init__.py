@@ -1,6 +1,14 @@
-"""The GL entry points of the fragment extensions of 2002, as mixins of :class:`gpuemu.Context`.
+"""The GL entry points, as mixins of :class:`gpuemu.Context`.
 
-One module per extension family, each a mixin with its state and its commands:
+One module per chapter of the GL 1.4 specification: :mod:`.state` (errors, enables, the
+``Get*`` table), :mod:`.vertex` (2.6-2.8), :mod:`.transform` (2.10-2.11, TexGen),
+:mod:`.rasterization` (3.3-3.6), :mod:`.texturing` (3.8-3.10), :mod:`.per_fragment`
+(chapter 4), with :mod:`.vertex_program` (NV_vertex_program), :mod:`.occlusion_query`,
+:mod:`.fragment_selection` (which fragment configuration a draw uses) and
+:mod:`.draw_snapshot` (the draw-state snapshot handed to the pipeline driver).
+
+The fragment extensions of 2002: one module per extension family, each a mixin with its
+state and its commands:
 
 * :mod:`.register_combiners` -- NV_register_combiners, NV_register_combiners2
   (``CombinerParameter*NV``, ``CombinerInputNV``, ``CombinerOutputNV``,
