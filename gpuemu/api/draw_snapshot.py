@@ -14,9 +14,10 @@ What changes the state:
   ``subpixel_bits``, ``guard_band``) and the framebuffer object: compared with the
   snapshot's at every draw.
 
-A program that changes an object the context hands out without a command (a texture object
-filled through its own methods, a plugged configuration's attributes) calls
-:meth:`DrawStateSnapshot.invalidate_draw_state` before the next draw.
+A texture object changed through its own methods (``tex.tex_image_2d``, ``tex.tex_parameter``)
+is noticed too: each bound texture's ``version`` is compared at every draw. A program that
+changes another object the context hands out without a command (a plugged configuration's
+attributes) calls :meth:`DrawStateSnapshot.invalidate_draw_state` before the next draw.
 """
 from __future__ import annotations
 
@@ -69,6 +70,10 @@ def _invalidating(fn):
     return command
 
 
+def _texture_versions(s: DrawState) -> tuple:
+    return tuple(getattr(t, "version", 0) for t in s.bound_targets.values())
+
+
 def invalidating_commands(cls):
     """Class decorator: every method of ``cls`` (its own and its bases') that changes the
     state drops the context's draw-state snapshot before it runs."""
@@ -86,6 +91,7 @@ class DrawStateSnapshot:
 
     _snapshot = None
     _snapshot_plain = None
+    _snapshot_textures = None
 
     def invalidate_draw_state(self) -> None:
         """Drop the snapshot: the next draw takes a new one (needed only after changing an
@@ -93,12 +99,16 @@ class DrawStateSnapshot:
         self._snapshot = None
 
     def _draw_state(self) -> DrawState:
-        """The snapshot of the current state, built if the state changed since the last."""
+        """The snapshot of the current state, built if the state changed since the last (a
+        command, a plain attribute, or a bound texture object changed through its own
+        methods: :attr:`gpuemu.texture.Texture.version`)."""
         plain = (id(self.framebuffer),) + tuple(getattr(self, a, None) for a in _PLAIN)
         s = self._snapshot
-        if s is None or plain != self._snapshot_plain:
+        if s is None or plain != self._snapshot_plain or \
+                _texture_versions(s) != self._snapshot_textures:
             s = self._snapshot = self._take_snapshot()
             self._snapshot_plain = plain
+            self._snapshot_textures = _texture_versions(s)
         return s
 
     def _take_snapshot(self) -> DrawState:

@@ -262,7 +262,8 @@ def _lookup(frags: Fragments, unit: int, tex) -> np.ndarray:
         tc = np.tile(np.array([0, 0, 0, 1], np.float32), (n, 1))
     tc = np.asarray(tc, np.float32)
     q = tc[:, 3:4]
-    coords = (tc[:, :3] / q).astype(np.float32)
+    with np.errstate(divide="ignore", invalid="ignore"):    # q = 0: IEEE Inf / NaN
+        coords = (tc[:, :3] / q).astype(np.float32)
     lod = frags.lod.get(unit)
     lod = np.zeros(n, np.float32) if lod is None else np.asarray(lod, np.float32)
     values = np.asarray(tex.sample(coords, lod), np.float32)

@@ -334,12 +334,15 @@ def jit(fn=None, **options):
     """``numba.njit(**options)`` plus gpuemu's disk cache (for functions in gpuemu modules).
 
     Use as ``@jit(fastmath=False, nogil=True)`` or ``jit(**opts)(fn)``. ``cache`` must not be
-    given (the cache is gpuemu's, see the module docstring).
+    given (the cache is gpuemu's, see the module docstring). ``error_model`` defaults to
+    ``"numpy"``: a float division by zero gives the IEEE Inf / NaN the emulated hardware
+    gives, never a Python ``ZeroDivisionError`` (Numba's default model raises one).
     """
     import numba
 
     if "cache" in options:
         raise TypeError("jit() manages caching itself; do not pass cache=")
+    options.setdefault("error_model", "numpy")
 
     def wrap(f):
         return _enable_disk(numba.njit(**options)(f))
@@ -436,6 +439,8 @@ def jit_generated(source: str, name: str, namespace: dict, prefix: str, label: s
     numba dispatcher
     """
     import numba
+
+    options.setdefault("error_model", "numpy")      # as jit(): IEEE division
 
     ns = dict(namespace)
     path = None

@@ -116,10 +116,17 @@ class Texture:
         self.compare_mode = gl.NONE
         self.compare_func = gl.LEQUAL
         self._weight_bits = 0
+        #: Counts the changes made through the object's methods (images, parameters,
+        #: weight bits): a context's cached draw state compares it at every draw.
+        self.version = 0
         self.weight_bits = weight_bits
         self._packed: PackedTexture | None = None
 
     # -- state -----------------------------------------------------------------------
+    def _changed(self) -> None:
+        self._packed = None
+        self.version += 1
+
     @property
     def weight_bits(self) -> int | None:
         return self._weight_bits or None
@@ -129,7 +136,7 @@ class Texture:
         if bits is not None and not (isinstance(bits, int) and 1 <= bits <= 23):
             raise ValueError(f"weight_bits must be None or an int in 1..23, not {bits!r}")
         self._weight_bits = bits or 0
-        self._packed = None
+        self._changed()
 
     def image(self, level: int = 0, face: int = 0) -> Image | None:
         """The image of a level (and cube face index 0..5), or None if never specified."""
@@ -253,7 +260,7 @@ class Texture:
         self._faces[face][level] = Image(fmt, inner[0], inner[1], inner[2], border, texels)
         if self.generate_mipmap and level == self.base_level:
             self._generate_mipmaps(face)
-        self._packed = None
+        self._changed()
 
     def tex_image_1d(self, target: int, level: int, internalformat: int, width: int,
                      border: int, format: int, type: int, data) -> None:
@@ -310,7 +317,7 @@ class Texture:
         img.texels = new
         if self.generate_mipmap and level == self.base_level:
             self._generate_mipmaps(face)
-        self._packed = None
+        self._changed()
 
     def _generate_mipmaps(self, face: int) -> None:
         """Automatic mipmap generation (3.8.8): levels levelbase + 1 .. p replaced by
@@ -463,7 +470,7 @@ class Texture:
         else:
             raise GLError(gl.INVALID_ENUM, f"TexParameter: pname {gl.name(pname)} is not "
                           "accepted")
-        self._packed = None
+        self._changed()
 
     def get_tex_parameter(self, pname: int):
         """GetTexParameter: an int, a float, or 4 floats for the border values."""

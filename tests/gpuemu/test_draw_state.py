@@ -113,3 +113,52 @@ def test_a_failing_command_invalidates_too():
     assert ctx.GetError() == gl.INVALID_ENUM
     assert ctx._draw_state() is not s
     assert isinstance(ctx._draw_state(), DrawState)
+
+
+@pytest.mark.parametrize("engine", ["fused", "numba"])
+def test_a_texture_changed_through_its_own_methods_is_seen(engine):
+    # a bound 2x2 texture of one colour, modulating white: its texel is the image; the object is then
+    # changed without a GL command (its own tex_image_2d / tex_parameter) between draws
+    ctx = _ctx(engine)
+    ctx.Enable(gl.TEXTURE_2D)
+    (name,) = ctx.GenTextures(1)
+    ctx.BindTexture(gl.TEXTURE_2D, name)
+    ctx.TexParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.NEAREST)
+    ctx.TexImage2D(gl.TEXTURE_2D, 0, gl.RGBA, 2, 2, 0, gl.RGBA, gl.FLOAT,
+                   np.tile(np.float32([51, 102, 204, 255]) / np.float32(255), (2, 2, 1)))
+    color = np.ones((3, 4), np.float32)
+    tc = np.tile(np.float32([0.5, 0.5, 0.0, 1.0]), (3, 1))
+
+    def draw():
+        ctx.draw(gl.TRIANGLES, TRI, color=color, texcoord={0: tc})
+        return ctx.ReadPixels(0, 0, 8, 8, gl.RGBA, gl.FLOAT)[4, 4]
+
+    # RGBA is stored in 8 bits: k / 255 comes back as k / 255 (times the colour 1)
+    np.testing.assert_array_equal(draw(), np.float32([51, 102, 204, 255]) / np.float32(255))
+    tex = ctx.bound_texture(0, gl.TEXTURE_2D)
+    v = tex.version
+    tex.tex_image_2d(gl.TEXTURE_2D, 0, gl.RGBA, 2, 2, 0, gl.RGBA, gl.FLOAT,
+                     np.tile(np.float32([255, 0, 128, 255]) / np.float32(255), (2, 2, 1)))
+    assert tex.version > v
+    np.testing.assert_array_equal(draw(), np.float32([255, 0, 128, 255]) / np.float32(255))
+    # an incomplete texture (mipmap filter, one level of a 2x2) disables the unit (3.8.10): the
+    # fragment keeps its colour; the snapshot must see the parameter change to know
+    tex.tex_parameter(gl.TEXTURE_MIN_FILTER, gl.LINEAR_MIPMAP_LINEAR)
+    np.testing.assert_array_equal(draw(), [1.0, 1.0, 1.0, 1.0])
+
+
+@pytest.mark.parametrize("engine", ["fused", "numba", "numpy"])
+def test_q_zero_texture_coordinates_draw_without_an_exception(engine):
+    # q = 0 at every vertex: s/q is Inf/NaN (IEEE), the rasterizer's lambda divides by 0;
+    # a draw gives an image (whatever texel NaN coordinates select), never ZeroDivisionError
+    ctx = _ctx(engine)
+    ctx.Enable(gl.TEXTURE_2D)
+    (name,) = ctx.GenTextures(1)
+    ctx.BindTexture(gl.TEXTURE_2D, name)
+    ctx.TexImage2D(gl.TEXTURE_2D, 0, gl.RGBA, 2, 2, 0, gl.RGBA, gl.FLOAT,
+                   np.full((2, 2, 4), 0.5, np.float32))
+    ctx.TexParameteri(gl.TEXTURE_2D, gl.TEXTURE_MIN_FILTER, gl.LINEAR)
+    ctx.draw(gl.TRIANGLES, TRI, color=np.ones((3, 4), np.float32),
+             texcoord={0: np.zeros((3, 4), np.float32)})
+    px = ctx.ReadPixels(0, 0, 8, 8, gl.RGBA, gl.FLOAT)
+    assert px.shape == (8, 8, 4)
