@@ -2,50 +2,41 @@
 
 For each pass the generator emits straight-line per-fragment code for the ALU pairs that
 :mod:`gpuemu.afs.plan` marks live: no opcode, argument or modifier dispatch remains per
-fragment, and only the register channels that are read are loaded. Per-element operations
-are the functions of :mod:`gpuemu.afs.ops` compiled with ``numba.njit(fastmath=False)``.
-Routing and texture sampling are shared with the interpreter (``program``), so the two
-engines differ only in how the ALU arithmetic is executed. Kernels are cached by source.
+fragment, and only the register channels that are read are loaded. What each operation,
+argument modifier, destination step and routing swizzle computes is printed from the tables
+of :mod:`gpuemu.afs.semantics` (:func:`gpuemu.lang.terms.render`): calls of the same element
+functions the interpreter evaluates on arrays, which Numba compiles (``fastmath=False``) into
+the kernel. Kernels are cached by source.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from ..runtime import jit, jit_generated
+from ..runtime import jit_generated
 from ..pipeline.lanes import LaneCode, indent
-from . import ir, ops
+from ..lang.terms import Call, Src, render
+from . import ir, semantics as sem
 
 __all__ = ["generate_pass_source", "generate_program_source", "lane_code", "compile_pass",
            "compile_program", "run_pass_compiled", "cache_info"]
 
 _CACHE: dict = {}
-_NB: dict = {}
 _CH = {"r": 0, "g": 1, "b": 2, "a": 3}
-_FNS = ("arg_comp", "arg_bias", "arg_2x", "arg_neg", "op_mov", "op_add", "op_sub", "op_mul",
-        "op_mad", "op_lerp", "op_cnd_s", "op_cnd0_ge_s", "op_cnd0_gt_s", "op_dot2add",
-        "op_dot3", "op_dot4", "dst_scale", "saturate", "range_clamp", "quantize12_scalar")
-
-
-def _namespace() -> dict:
-    if not _NB:
-        for name in _FNS:
-            _NB[name] = jit(fastmath=False)(getattr(ops, name))
-        _NB["F0"], _NB["F1"] = ops.F0, ops.F1
-        for mod, s in ir.DST_SCALE.items():
-            _NB["S_" + mod] = np.float32(s)
-    return _NB
+_X = Src(0, 0)
+#: The globals of generated kernels: the element functions and constants of the tables.
+NAMESPACE = {**sem.ELEMENTS, **sem.CONSTANTS}
 
 
 class _Emitter:
-    """Straight-line code for the live ALU pairs of a pass (shared by both kernel kinds)."""
+    """Straight-line code for the live ALU pairs of a pass (shared by both kernel kinds): the
+    terms of :mod:`gpuemu.afs.semantics` printed, every call bound to a temporary."""
 
     def __init__(self, hardware: bool, cnd0: str, load_reg, load_color, prefix: str = "",
                  pad: str = "        ", consts: str = "consts"):
         self.lines = []
         self.cur = {}
         self.n = 0
-        self.hardware = hardware
-        self.cnd0 = cnd0
+        self.name = sem.element_name(hardware, cnd0)
         self.load_reg = load_reg          # (index, ch) -> source expression
         self.load_color = load_color      # (kind, ch) -> source expression
         self.prefix = prefix              # of every temporary's name
@@ -58,8 +49,13 @@ class _Emitter:
         self.lines.append(f"{self.pad}{name} = {expr}")
         return name
 
-    def q(self, x: str) -> str:
-        return self.tmp(f"quantize12_scalar({x})") if self.hardware else x
+    def term(self, term, values, memo: dict | None = None) -> str:
+        """``term`` printed, ``Src(k, c)`` standing for ``values[k][c]``."""
+        return render(term, lambda s: values[s.k][s.comp], self.name, self.tmp, memo)
+
+    def store(self, x: str) -> str:
+        """A value stored at the precision (a loaded color)."""
+        return self.term(Call("store", (_X,)), [[x]])
 
     def src(self, a: ir.Arg, ch: int) -> str:
         if a.kind == "r":
@@ -84,41 +80,18 @@ class _Emitter:
     def arg(self, a: ir.Arg, ch: int, memo: dict) -> str:
         ch = _CH[a.rep] if a.rep is not None else ch
         key = (id(a), ch)
-        if key in memo:
-            return memo[key]
-        x = self.src(a, ch)
-        for flag, fn in ((a.comp, "arg_comp"), (a.bias, "arg_bias"), (a.x2, "arg_2x"),
-                         (a.neg, "arg_neg")):
-            if flag:
-                x = self.tmp(f"{fn}({x})")
-        memo[key] = x
-        return x
+        if key not in memo:
+            memo[key] = self.term(sem.argument_term(a, _X), [[self.src(a, ch)]])
+        return memo[key]
 
     def finish(self, x: str, mod: str, sat: bool) -> str:
-        if mod != "none":
-            x = self.tmp(f"dst_scale({x}, S_{mod})")
-        if sat:
-            x = self.tmp(f"saturate({x})")
-        return self.q(self.tmp(f"range_clamp({x})"))
+        return self.term(sem.destination_term(mod, sat), [[x]])
 
-    def compute(self, op: str, args: tuple, ch: int, memo: dict) -> str:
-        v = [self.arg(a, ch, memo) for a in args]
-        fn = {"MOV": "op_mov", "ADD": "op_add", "SUB": "op_sub", "MUL": "op_mul",
-              "MAD": "op_mad", "LERP": "op_lerp", "CND": "op_cnd_s",
-              "CND0": f"op_cnd0_{self.cnd0}_s"}[op]
-        return self.tmp(f"{fn}({', '.join(v)})")
-
-    def dot(self, op: str, args: tuple, memo: dict) -> str:
-        a, b = args[0], args[1]
-        if op == "DOT3":
-            v = [self.arg(a, c, memo) for c in range(3)] + [self.arg(b, c, memo) for c in range(3)]
-            return self.tmp(f"op_dot3({', '.join(v)})")
-        if op == "DOT4":
-            v = [self.arg(a, c, memo) for c in range(4)] + [self.arg(b, c, memo) for c in range(4)]
-            return self.tmp(f"op_dot4({', '.join(v)})")
-        v = [self.arg(a, 0, memo), self.arg(a, 1, memo), self.arg(b, 0, memo),
-             self.arg(b, 1, memo), self.arg(args[2], 2, memo)]
-        return self.tmp(f"op_dot2add({', '.join(v)})")
+    def value(self, op: str, args: tuple, ch: int, memo: dict) -> str:
+        """Channel ``ch`` of ``op``'s :data:`~gpuemu.afs.semantics.TABLE` row; ``memo`` is
+        shared by the channels of one op (arguments and a dot product printed once)."""
+        return render(sem.TABLE[op].results[ch], lambda s: self.arg(args[s.k], s.comp, memo),
+                      self.name, self.tmp, memo.setdefault("terms", {}))
 
     def alu(self, p: ir.Pass, plan) -> dict:
         """Emit the live pairs; returns {(register, ch): name} of the values written."""
@@ -131,16 +104,15 @@ class _Emitter:
             self.lines.append(f"{self.pad}# pair {k}")
             if c is not None and cc:
                 memo = {}
-                if c.op in ir.DOT_OPCODES:
-                    dot_value = self.dot(c.op, c.args, memo)
+                if sem.TABLE[c.op].dot:
+                    dot_value = self.value(c.op, c.args, 0, memo)
                 if cl:
                     for m in c.mask:
                         ch = "rgb".index(m)
-                        v = dot_value if dot_value is not None else \
-                            self.compute(c.op, c.args, ch, memo)
+                        v = self.value(c.op, c.args, ch, memo)
                         writes.append(((c.dst, ch), self.finish(v, c.mod, c.sat)))
             if a is not None and al:
-                v = dot_value if a.op in ir.DOT_OPCODES else self.compute(a.op, a.args, 3, {})
+                v = dot_value if sem.TABLE[a.op].dot else self.value(a.op, a.args, 3, {})
                 writes.append(((a.dst, 3), self.finish(v, a.mod, a.sat)))
             for (dst, ch), v in writes:     # pair parallelism: write after both ops read
                 self.cur[("r", dst, ch)] = v
@@ -194,7 +166,7 @@ def lane_code(prog: ir.Program, plans, hardware: bool, cnd0: str, units: dict,
     def color(kind, ch):
         name = f"{P}{'primary' if kind == 'color0' else 'secondary'}_{ch}"
         lane.inputs[name] = name[len(P):]
-        return f"quantize12_scalar({name})" if hardware else name
+        return e.store(name)
 
     e = _Emitter(hardware, cnd0, None, color, P, "", f"{P}consts")
 
@@ -207,13 +179,7 @@ def lane_code(prog: ir.Program, plans, hardware: bool, cnd0: str, units: dict,
                 v.append(e.tmp(name))
         else:
             v = [prev.get(("r", r.src, c), "F0") for c in range(4)]
-        s, t, rr, q = v
-        if r.swizzle == "str":
-            return [s, t, rr]
-        if r.swizzle == "stq":
-            return [s, t, q]
-        d = rr if r.swizzle == "str_dr" else q
-        return [e.tmp(f"{s} / {d}"), e.tmp(f"{t} / {d}"), e.tmp(f"F1 / {d}")]
+        return [e.term(c, [v]) for c in sem.ROUTE_SWIZZLES[r.swizzle]]
 
     lane.args = [f"{P}consts"]
     for u in sorted(units):
@@ -249,7 +215,7 @@ def lane_code(prog: ir.Program, plans, hardware: bool, cnd0: str, units: dict,
                 for src in TEXENV_RGBA[units[r.dst]]:
                     vals.append(src if isinstance(src, str) else e.tmp(f"{P}buf[{src}]"))
             for ch, v in enumerate(vals):
-                routed[("r", r.dst, ch)] = e.q(e.tmp(f"range_clamp({v})"))
+                routed[("r", r.dst, ch)] = e.term(sem.ROUTE_STORE, [[v]])
         # a new pass: every register is undefined (0) except what its routing wrote
         e.cur = {k: v for k, v in prev.items() if k[0] == "c" or k[0].startswith("color")}
         for reg in range(ir.NUM_REGISTERS):
@@ -261,7 +227,7 @@ def lane_code(prog: ir.Program, plans, hardware: bool, cnd0: str, units: dict,
         lane.outputs[f"{P}out{ch}"] = f"r0[{ch}]"
     lane.body = e.lines
     from ..texture import kernels
-    lane.env = dict(_namespace(), sample=kernels.sample, np=np, NAN=np.float32(np.nan))
+    lane.env = dict(NAMESPACE, sample=kernels.sample, np=np, NAN=np.float32(np.nan))
     if samplers:
         lane.env.update(tcg.ENV)
     return lane
@@ -310,7 +276,7 @@ def compile_pass(p: ir.Pass, plan, hardware: bool, cnd0: str):
     src = generate_pass_source(p, plan, hardware, cnd0)
     fn = _CACHE.get(src)
     if fn is None:
-        fn = jit_generated(src, "kernel", _namespace(), "afs", "<afs kernel>", fastmath=False)
+        fn = jit_generated(src, "kernel", dict(NAMESPACE), "afs", "<afs kernel>", fastmath=False)
         _CACHE[src] = fn
     return fn
 

@@ -7,16 +7,18 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import ir, ops
+from ..lang.terms import Src, evaluate
+from . import ir, semantics as sem
 
 __all__ = ["run_pass_interpreter", "fetch_arg"]
 
 _CH = {"r": 0, "g": 1, "b": 2, "a": 3}
-_CND0 = {"ge": ops.op_cnd0_ge, "gt": ops.op_cnd0_gt}
+_X = Src(0, 0)
 
 
 def fetch_arg(a: ir.Arg, regs, consts, colors, n: int, alpha: bool) -> list:
-    """The four channels (float32 (n,) each) of an argument after replication and modifiers.
+    """The four channels (float32 (n,) each) of an argument after replication and modifiers
+    (:func:`gpuemu.afs.semantics.argument_term`).
 
     For an alpha op only element 3 is meaningful (rep None means A)."""
     if a.kind == "r":
@@ -31,57 +33,24 @@ def fetch_arg(a: ir.Arg, regs, consts, colors, n: int, alpha: bool) -> list:
         src = [colors[0 if a.kind == "color0" else 1, c] for c in range(4)]
     if a.rep is not None:
         src = [src[_CH[a.rep]]] * 4
-    out = []
-    for x in src:
-        if a.comp:
-            x = ops.arg_comp(x)
-        if a.bias:
-            x = ops.arg_bias(x)
-        if a.x2:
-            x = ops.arg_2x(x)
-        if a.neg:
-            x = ops.arg_neg(x)
-        out.append(x)
-    return out
+    term = sem.argument_term(a, _X)
+    return [evaluate(term, [[x]], sem.CONSTANTS) for x in src]
 
 
-def _finish(x, mod: str, sat: bool, hardware: bool):
-    if mod != "none":
-        x = ops.dst_scale(x, np.float32(ir.DST_SCALE[mod]))
-    if sat:
-        x = ops.saturate(x)
-    x = ops.range_clamp(x)
-    return ops.quantize12(x) if hardware else x
+class _Ops:
+    """The tables' terms evaluated on arrays for one precision and CND0 rule."""
 
+    def __init__(self, hardware: bool, cnd0: str):
+        self.resolve = sem.resolver(hardware, cnd0)
 
-def _compute(op: str, args: list, ch: int, cnd0: str):
-    v = [a[ch] for a in args]
-    if op == "MOV":
-        return ops.op_mov(v[0])
-    if op == "ADD":
-        return ops.op_add(v[0], v[1])
-    if op == "SUB":
-        return ops.op_sub(v[0], v[1])
-    if op == "MUL":
-        return ops.op_mul(v[0], v[1])
-    if op == "MAD":
-        return ops.op_mad(v[0], v[1], v[2])
-    if op == "LERP":
-        return ops.op_lerp(v[0], v[1], v[2])
-    if op == "CND":
-        return ops.op_cnd(v[0], v[1], v[2])
-    if op == "CND0":
-        return _CND0[cnd0](v[0], v[1], v[2])
-    raise AssertionError(op)
+    def value(self, op: str, args: list, ch: int, memo: dict):
+        """Channel ``ch`` of ALU opcode ``op`` (its :data:`~gpuemu.afs.semantics.TABLE` row);
+        ``memo`` is shared by the channels of one op (a dot product is computed once)."""
+        return evaluate(sem.TABLE[op].results[ch], args, sem.CONSTANTS, self.resolve, memo)
 
-
-def _dot(op: str, args: list):
-    a, b = args[0], args[1]
-    if op == "DOT3":
-        return ops.op_dot3(a[0], a[1], a[2], b[0], b[1], b[2])
-    if op == "DOT4":
-        return ops.op_dot4(a[0], a[1], a[2], a[3], b[0], b[1], b[2], b[3])
-    return ops.op_dot2add(a[0], a[1], b[0], b[1], args[2][2])
+    def finish(self, x, mod: str, sat: bool):
+        """What the destination receives (:func:`~gpuemu.afs.semantics.destination_term`)."""
+        return evaluate(sem.destination_term(mod, sat), [[x]], sem.CONSTANTS, self.resolve)
 
 
 def run_pass_interpreter(p: ir.Pass, plan, regs: np.ndarray, consts: np.ndarray,
@@ -110,6 +79,7 @@ def run_pass_interpreter(p: ir.Pass, plan, regs: np.ndarray, consts: np.ndarray,
     """
     regs = regs.copy()
     n = regs.shape[2]
+    e = _Ops(hardware, cnd0)
     for k, pair in enumerate(p.pairs):
         cc, cl, al = plan.pairs[k] if plan is not None else (True, True, True)
         c, a = pair.color, pair.alpha
@@ -117,20 +87,21 @@ def run_pass_interpreter(p: ir.Pass, plan, regs: np.ndarray, consts: np.ndarray,
         dot_value = None
         if c is not None and cc:
             args = [fetch_arg(x, regs, consts, colors, n, False) for x in c.args]
-            if c.op in ir.DOT_OPCODES:
-                dot_value = _dot(c.op, args)
+            memo = {}
+            if sem.TABLE[c.op].dot:
+                dot_value = e.value(c.op, args, 0, memo)
             if cl:
                 for m in c.mask:
                     ch = "rgb".index(m)
-                    v = dot_value if dot_value is not None else _compute(c.op, args, ch, cnd0)
-                    writes.append((c.dst, ch, _finish(v, c.mod, c.sat, hardware)))
+                    writes.append((c.dst, ch, e.finish(e.value(c.op, args, ch, memo),
+                                                       c.mod, c.sat)))
         if a is not None and al:
-            if a.op in ir.DOT_OPCODES:
+            if sem.TABLE[a.op].dot:
                 v = dot_value      # the alpha op gets the color op's scalar (AFS Table 3.21)
             else:
                 args = [fetch_arg(x, regs, consts, colors, n, True) for x in a.args]
-                v = _compute(a.op, args, 3, cnd0)
-            writes.append((a.dst, 3, _finish(v, a.mod, a.sat, hardware)))
+                v = e.value(a.op, args, 3, {})
+            writes.append((a.dst, 3, e.finish(v, a.mod, a.sat)))
         for dst, ch, v in writes:
             regs[dst, ch] = v
         if trace is not None:

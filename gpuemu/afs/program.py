@@ -4,7 +4,8 @@ from __future__ import annotations
 import numpy as np
 
 from ..texture.texture import without_compare
-from . import ir, ops
+from ..lang.terms import evaluate
+from . import ir, semantics as sem
 from .formatter import format_program
 from .interpreter import run_pass_interpreter
 from .plan import make_plan
@@ -32,16 +33,9 @@ def route_coordinates(v: np.ndarray, swizzle: str) -> np.ndarray:
         spec; Mesa's choice).
     """
     out = np.zeros_like(v, dtype=np.float32)
-    s, t, r, q = v[0], v[1], v[2], v[3]
     with np.errstate(divide="ignore", invalid="ignore"):
-        if swizzle == "str":
-            out[0], out[1], out[2] = s, t, r
-        elif swizzle == "stq":
-            out[0], out[1], out[2] = s, t, q
-        elif swizzle == "str_dr":
-            out[0], out[1], out[2] = s / r, t / r, ops.F1 / r
-        else:
-            out[0], out[1], out[2] = s / q, t / q, ops.F1 / q
+        for k, term in enumerate(sem.ROUTE_SWIZZLES[swizzle]):   # AFS Table 3.20
+            out[k] = evaluate(term, [v], sem.CONSTANTS)
     return out
 
 
@@ -127,7 +121,7 @@ class AtiFragmentShader:
             See :meth:`constant_values`.
         precision : {"float", "hardware"}
             ``"hardware"`` quantizes every register write, constant and color to 16-bit
-            fixed point with 12 fraction bits (:func:`ops.quantize12`).
+            fixed point with 12 fraction bits (:func:`~gpuemu.afs.semantics.quantize12`).
         engine : {"numpy", "numba"}
             Interpreter or compiled ALU kernels (bit-identical).
         cnd0 : {"ge", "gt"}
@@ -172,7 +166,8 @@ class AtiFragmentShader:
                 raise ValueError(f"{name} has {a.shape[0]} fragments, expected {n}")
         if n is None:
             raise ValueError("cannot tell the number of fragments: pass texcoords, colors or n")
-        q = ops.quantize12 if hardware else (lambda x: x)
+        store = sem.resolver(hardware, cnd0)
+        q = store("store") or (lambda x: x)
         consts = self.constant_values(constants, env, local)
         if hardware:
             consts = q(consts)
@@ -204,7 +199,7 @@ class AtiFragmentShader:
                     v = route_coordinates(regs[r.src], r.swizzle)
                 if r.op == "SampleMap":
                     v = self.sample_route(textures, r, v)
-                new[r.dst] = q(ops.range_clamp(v))
+                new[r.dst] = evaluate(sem.ROUTE_STORE, [[v]], sem.CONSTANTS, store)
             regs = new
             if record:
                 trace.append({"pass": pi, "pair": "routing",
