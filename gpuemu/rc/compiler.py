@@ -3,38 +3,29 @@
 The generator walks the stages once at generation time and emits straight-line per-fragment
 code: no mapping, usage or opcode dispatch remains per fragment, products and outputs that
 cannot reach the final combiner (:mod:`gpuemu.rc.plan`) are not emitted, and only the
-register channels that are read are loaded. The per-element operations are the functions of
-:mod:`gpuemu.rc.ops`, compiled with ``numba.njit(fastmath=False)``, so the kernel performs
-exactly the interpreter's float32 operations. Kernels are cached in memory by their source.
+register channels that are read are loaded. What each input mapping, portion function,
+output and final-combiner part computes is printed from the tables of
+:mod:`gpuemu.rc.semantics` (:func:`gpuemu.lang.terms.render`): calls of the element functions
+the interpreter evaluates on arrays, compiled by Numba (``fastmath=False``) into the kernel,
+so it performs exactly the interpreter's float32 operations. Kernels are cached in memory by
+their source.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from ..runtime import jit, jit_generated, run_lanes
+from ..runtime import jit_generated, run_lanes
 from ..pipeline.lanes import LaneCode, indent
-from . import ir, ops
+from ..lang.terms import render
+from . import ir, semantics as sem
 from .plan import REGISTER_INPUTS, input_channels, make_plan
 
 __all__ = ["generate_source", "lane_code", "compile_kernel", "run_compiled", "cache_info"]
 
 _SLOT = {name: i for i, name in enumerate(ir.REGISTER_SLOTS)}
 _CACHE: dict = {}
-_NB_OPS: dict = {}
-
-
-def _nb_namespace() -> dict:
-    if not _NB_OPS:
-        for name, fn in ops.MAPPING_FUNCTIONS.items():
-            _NB_OPS["m_" + name] = jit(fastmath=False)(fn)
-        for name in ("output_clamp", "mux_select_scalar", "final_rgb", "quantize9_scalar",
-                     "load_clamp"):
-            _NB_OPS[name] = jit(fastmath=False)(getattr(ops, name))
-        _NB_OPS["color_sum_s"] = jit(fastmath=False)(ops.color_sum)
-        _NB_OPS["np"] = np
-        _NB_OPS["F0"] = ops.F0
-        _NB_OPS["F1"] = ops.F1
-    return _NB_OPS
+#: The globals of generated kernels: the element functions and constants of the tables.
+NAMESPACE = {**sem.ELEMENTS, "np": np, "F0": sem.F0, "F1": sem.F1}
 
 
 class _Gen:
@@ -42,7 +33,7 @@ class _Gen:
         self.lines = []
         self.n = 0
         self.consts = {}
-        self.hardware = hardware
+        self.name = sem.element_name(hardware)
         self.prefix = prefix
 
     def tmp(self, expr: str) -> str:
@@ -57,8 +48,14 @@ class _Gen:
             self.consts[key] = f"{self.prefix}K{len(self.consts)}"
         return self.consts[key]
 
-    def q(self, expr: str) -> str:
-        return f"quantize9_scalar({expr})" if self.hardware else expr
+    def term(self, term, operands, memo: dict | None = None) -> str:
+        """``term`` printed, ``Src(k, c)`` standing for ``operands[k][c]``."""
+        return render(term, lambda s: operands[s.k][s.comp], self.name, self.tmp, memo)
+
+    def part(self, terms: tuple, operands: list, chans: tuple) -> dict:
+        """The channels ``chans`` of a table row (one memo: a dot product printed once)."""
+        memo: dict = {}
+        return {c: self.term(terms[c], operands, memo) for c in chans}
 
 
 def lane_code(prog: ir.Program, hardware: bool, present: tuple = (),
@@ -83,7 +80,7 @@ def lane_code(prog: ir.Program, hardware: bool, present: tuple = (),
         if key not in cur:
             name = f"{P}{reg}_{ch}"
             lane.inputs[name] = f"{reg}[{ch}]"
-            cur[key] = g.tmp(g.q(f"load_clamp({name})"))
+            cur[key] = g.term(sem.LOAD, [[name]])
         return cur[key]
 
     for reg, ch in sorted(plan.loads, key=lambda rc: (_SLOT[rc[0]], rc[1])):
@@ -111,85 +108,71 @@ def lane_code(prog: ir.Program, hardware: bool, present: tuple = (),
             return const_ch(row, reg, ch)
         return cur[(reg, ch)]
 
-    def var(inp: ir.Input, width: int, row: int) -> list:
-        chans = input_channels(inp, width == 1)
-        if len(chans) == 1:
-            src = [read(inp.register, chans[0], row)] * width
-        else:
-            src = [read(inp.register, c, row) for c in chans]
-        fn = "m_" + inp.mapping
-        if inp.mapping == "signed_identity":
-            return src
-        done = {}
-        res = []
-        for s in src:
-            if s not in done:
-                done[s] = g.tmp(f"{fn}({s})")
-            res.append(done[s])
-        return res
+    def var(inp: ir.Input, chans: tuple, row: int) -> dict:
+        """{channel: name} of a variable for the portion's channels ``chans``."""
+        sel = input_channels(inp, chans == (3,))
+        term = sem.variable_term(inp)
+        if len(sel) == 1:
+            v = g.term(term, [[read(inp.register, sel[0], row)]])
+            return {c: v for c in chans}
+        return {c: g.term(term, [[read(inp.register, c, row)]]) for c in chans}
 
-    def product(a, b, dot):
-        if dot:
-            d = g.tmp(f"{a[0]} * {b[0]} + {a[1]} * {b[1]} + {a[2]} * {b[2]}")
-            return [d] * len(a)
-        return [g.tmp(f"{x} * {y}") for x, y in zip(a, b)]
+    def product(dot: bool, x: dict, y: dict, chans: tuple) -> dict:
+        return g.part(sem.PORTION["dot" if dot else "product"], [x, y], chans)
 
     for s, stage in enumerate(prog.stages):
         g.lines.append(f"# general combiner stage {s}")
         writes = []
         for p, alpha, live in ((stage.rgb, False, plan.stages[s][0]),
                                (stage.alpha, True, plan.stages[s][1])):
-            width = 1 if alpha else 3
             chans = (3,) if alpha else (0, 1, 2)
             ab_live, cd_live, sum_live = live
             ab = cd = None
             if ab_live or sum_live:
-                ab = product(var(p.a, width, s), var(p.b, width, s), p.ab_dot)
+                ab = product(p.ab_dot, var(p.a, chans, s), var(p.b, chans, s), chans)
             if cd_live or sum_live:
-                cd = product(var(p.c, width, s), var(p.d, width, s), p.cd_dot)
-            bias, scale = g.f32(p.bias), g.f32(p.scale)
+                cd = product(p.cd_dot, var(p.c, chans, s), var(p.d, chans, s), chans)
+            scale_bias = [[g.f32(p.bias)], [g.f32(p.scale)]]
 
             def emit(out, vals):
-                for c, v in zip(chans, vals):
-                    writes.append(((out, c), g.tmp(g.q(f"output_clamp({v}, {bias}, {scale})"))))
+                for c in chans:
+                    writes.append(((out, c), g.term(sem.OUTPUT, [[vals[c]]] + scale_bias)))
 
             if ab_live:
                 emit(p.ab_output, ab)
             if cd_live:
                 emit(p.cd_output, cd)
             if sum_live:
-                if p.mux:
-                    sa = read("spare0", 3, s)
-                    x = [g.tmp(f"mux_select_scalar({sa}, {u}, {v})") for u, v in zip(ab, cd)]
-                else:
-                    x = [g.tmp(f"{u} + {v}") for u, v in zip(ab, cd)]
-                emit(p.sum_output, x)
+                spare0 = {3: read("spare0", 3, s)} if p.mux else {}
+                emit(p.sum_output, g.part(sem.PORTION["mux" if p.mux else "sum"],
+                                          [ab, cd, spare0], chans))
         for key, name in writes:       # all outputs of a stage are written at once
             cur[key] = name
     f = prog.final
     row = len(prog.stages)
+    rgb = (0, 1, 2)
     g.lines.append("# final combiner")
     if plan.final_product:
-        e, ff = var(f.e, 3, row), var(f.f, 3, row)
-        for c in range(3):
-            cur[("final_product", c)] = g.tmp(g.q(f"{e[c]} * {ff[c]}"))
+        ef = g.part(sem.FINAL["final_product"], [var(f.e, rgb, row), var(f.f, rgb, row)], rgb)
+        for c in rgb:
+            cur[("final_product", c)] = ef[c]
         cur[("final_product", 3)] = "F0"
     if plan.color_sum:
-        clamp = "True" if f.color_sum_clamp else "False"
-        for c in range(3):
-            cur[("color_sum", c)] = g.tmp(g.q(
-                f"color_sum_s({cur[('spare0', c)]}, {cur[('col1', c)]}, {clamp})"))
+        regs = [{c: cur[(reg, c)] for c in rgb} for reg in ("spare0", "col1")]
+        cs = g.part(sem.FINAL["color_sum_clamped" if f.color_sum_clamp else "color_sum"],
+                    regs, rgb)
+        for c in rgb:
+            cur[("color_sum", c)] = cs[c]
         cur[("color_sum", 3)] = "F0"
-    a, b, c_, d = (var(getattr(f, k), 3, row) for k in "abcd")
-    gg = var(f.g, 1, row)
-    for ch in range(3):
-        v = g.tmp(g.q(f"final_rgb({a[ch]}, {b[ch]}, {c_[ch]}, {d[ch]})"))
-        g.lines.append(f"{P}out{ch} = {v}")
-    g.lines.append(f"{P}out3 = {g.q(gg[0])}")
+    v = {k: var(getattr(f, k), (3,) if k == "g" else rgb, row) for k in "abcdg"}
+    color = g.part(sem.FINAL["rgb"], [v[k] for k in "abcd"], rgb)
+    for ch in rgb:
+        g.lines.append(f"{P}out{ch} = {color[ch]}")
+    g.lines.append(f"{P}out3 = {g.term(sem.FINAL['alpha'][0], [v['g']])}")
     for ch in range(4):
         lane.outputs[f"{P}out{ch}"] = f"out[{ch}]"
     lane.body = g.lines
-    lane.env = dict(_nb_namespace())
+    lane.env = dict(NAMESPACE)
     lane.env.update({v: np.float32(k) for k, v in g.consts.items()})
     lane.key = ("rc", prog, hardware, tuple(present))
     return lane
@@ -222,7 +205,7 @@ def compile_kernel(prog: ir.Program, hardware: bool, present: tuple = ()):
     key = (src, tuple(sorted((k, float(v)) for k, v in consts.items())))
     fn = _CACHE.get(key)
     if fn is None:
-        ns = dict(_nb_namespace())
+        ns = dict(NAMESPACE)
         ns.update(consts)
         fn = jit_generated(src, "kernel", ns, "rc", "<rc kernel>", fastmath=False, nogil=True)
         _CACHE[key] = fn

@@ -7,35 +7,35 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import ir, ops
-from .plan import Plan
+from ..lang.terms import evaluate
+from . import ir, semantics as sem
+from .plan import Plan, input_channels
 
 __all__ = ["run_interpreter"]
 
+_C = sem.CONSTANTS
 
-def _select(regs: dict, inp: ir.Input, width: int) -> np.ndarray:
-    """select(register, usage) as a (width, n) array (width 3 for rgb, 1 for alpha)."""
+
+def _chans(alpha: bool) -> tuple:
+    return (3,) if alpha else (0, 1, 2)
+
+
+def _var(regs: dict, inp: ir.Input, chans: tuple) -> dict:
+    """A variable, ``mapping(select(register, usage))``, as {channel: (n,) array} for the
+    portion's channels (a single selected channel replicated)."""
     r = regs[inp.register]
-    if inp.usage == "rgb":
-        v = r[0:3]
-    elif inp.usage == "alpha":
-        v = r[3:4]
-    else:
-        v = r[2:3]
-    if v.shape[0] != width:
-        v = np.broadcast_to(v, (width, v.shape[1]))
-    return v
+    term = sem.variable_term(inp)
+    sel = input_channels(inp, chans == (3,))
+    if len(sel) == 1:
+        v = evaluate(term, [[r[sel[0]]]], _C)
+        return {c: v for c in chans}
+    return {c: evaluate(term, [[r[c]]], _C) for c in chans}
 
 
-def _var(regs, inp, width):
-    return ops.map_input(_select(regs, inp, width), inp.mapping)
-
-
-def _product(a, b, dot):
-    if dot:
-        d = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
-        return np.broadcast_to(d, a.shape)
-    return a * b
+def _part(terms: tuple, operands: list, chans: tuple, resolve) -> dict:
+    """The channels ``chans`` of a table row (one memo: a dot product is computed once)."""
+    memo: dict = {}
+    return {c: evaluate(terms[c], operands, _C, resolve, memo) for c in chans}
 
 
 def run_interpreter(prog: ir.Program, regs: dict, stage_consts: np.ndarray,
@@ -54,7 +54,7 @@ def run_interpreter(prog: ir.Program, regs: dict, stage_consts: np.ndarray,
     final_consts : float32 (2, 4)
         The global constants (the final combiner always reads these, FAITHFULNESS 60).
     hardware : bool
-        Quantize every register write with :func:`ops.quantize9`.
+        Quantize every register write (:func:`gpuemu.rc.semantics.quantize9`).
     plan : Plan or None
         Liveness; None computes every output (used when recording).
     trace : list or None
@@ -67,7 +67,7 @@ def run_interpreter(prog: ir.Program, regs: dict, stage_consts: np.ndarray,
         The final combiner's RGBA.
     """
     n = next(iter(regs.values())).shape[1]
-    q = ops.quantize9 if hardware else (lambda x: x)
+    resolve = sem.resolver(hardware)
     regs = dict(regs)
     for s, stage in enumerate(prog.stages):
         regs["const0"] = np.broadcast_to(stage_consts[s, 0][:, None], (4, n))
@@ -75,26 +75,34 @@ def run_interpreter(prog: ir.Program, regs: dict, stage_consts: np.ndarray,
         writes = []
         flags = plan.stages[s] if plan is not None else ((True,) * 3, (True,) * 3)
         for p, alpha, live in ((stage.rgb, False, flags[0]), (stage.alpha, True, flags[1])):
-            width = 1 if alpha else 3
-            rows = slice(3, 4) if alpha else slice(0, 3)
+            chans = _chans(alpha)
             ab_live, cd_live, sum_live = (
                 live[k] and out != "discard" for k, out in enumerate(p.outputs))
             ab = cd = None
             if ab_live or sum_live:
-                ab = _product(_var(regs, p.a, width), _var(regs, p.b, width), p.ab_dot)
+                ab = _part(sem.PORTION["dot" if p.ab_dot else "product"],
+                           [_var(regs, p.a, chans), _var(regs, p.b, chans)], chans, resolve)
             if cd_live or sum_live:
-                cd = _product(_var(regs, p.c, width), _var(regs, p.d, width), p.cd_dot)
-            bias, scale = np.float32(p.bias), np.float32(p.scale)
+                cd = _part(sem.PORTION["dot" if p.cd_dot else "product"],
+                           [_var(regs, p.c, chans), _var(regs, p.d, chans)], chans, resolve)
+            scale_bias = [[np.float32(p.bias)], [np.float32(p.scale)]]
+
+            def output(x):
+                return {c: evaluate(sem.OUTPUT, [[x[c]]] + scale_bias, _C, resolve)
+                        for c in chans}
+
             if ab_live:
-                writes.append((p.ab_output, rows, q(ops.output_clamp(ab, bias, scale))))
+                writes.append((p.ab_output, output(ab)))
             if cd_live:
-                writes.append((p.cd_output, rows, q(ops.output_clamp(cd, bias, scale))))
+                writes.append((p.cd_output, output(cd)))
             if sum_live:
-                x = ops.mux_select(regs["spare0"][3], ab, cd) if p.mux else ab + cd
-                writes.append((p.sum_output, rows, q(ops.output_clamp(x, bias, scale))))
-        for out, rows, value in writes:
+                x = _part(sem.PORTION["mux" if p.mux else "sum"], [ab, cd, regs["spare0"]],
+                          chans, resolve)
+                writes.append((p.sum_output, output(x)))
+        for out, values in writes:
             r = regs[out].copy()
-            r[rows] = value
+            for c, v in values.items():
+                r[c] = v
             regs[out] = r
         if trace is not None:
             trace.append({"stage": s, "registers": {k: v.T.copy() for k, v in regs.items()
@@ -102,21 +110,25 @@ def run_interpreter(prog: ir.Program, regs: dict, stage_consts: np.ndarray,
     f = prog.final
     regs["const0"] = np.broadcast_to(final_consts[0][:, None], (4, n))
     regs["const1"] = np.broadcast_to(final_consts[1][:, None], (4, n))
-    zeros = np.zeros((1, n), np.float32)
+    zeros = np.zeros(n, np.float32)
+    rgb = (0, 1, 2)
     if plan is None or plan.final_product:
-        ef = _var(regs, f.e, 3) * _var(regs, f.f, 3)
-        regs["final_product"] = np.concatenate([q(ef), zeros])
+        ef = _part(sem.FINAL["final_product"], [_var(regs, f.e, rgb), _var(regs, f.f, rgb)],
+                   rgb, resolve)
+        regs["final_product"] = np.stack([ef[c] for c in rgb] + [zeros])
     if plan is None or plan.color_sum:
-        cs = ops.color_sum(regs["spare0"][0:3], regs["col1"][0:3], f.color_sum_clamp)
-        regs["color_sum"] = np.concatenate([q(cs), zeros])
-    a, b, c, d = (_var(regs, getattr(f, k), 3) for k in "abcd")
-    g = _var(regs, f.g, 1)
-    rgb = ops.final_rgb(a, b, c, d)
-    out = q(np.concatenate([rgb, g]).astype(np.float32))
+        cs = _part(sem.FINAL["color_sum_clamped" if f.color_sum_clamp else "color_sum"],
+                   [regs["spare0"], regs["col1"]], rgb, resolve)
+        regs["color_sum"] = np.stack([cs[c] for c in rgb] + [zeros])
+    v = {k: _var(regs, getattr(f, k), (3,) if k == "g" else rgb) for k in "abcdg"}
+    color = _part(sem.FINAL["rgb"], [v[k] for k in "abcd"], rgb, resolve)
+    alpha = evaluate(sem.FINAL["alpha"][0], [v["g"]], _C, resolve)
+    out = np.stack([color[c] for c in rgb] + [alpha]).astype(np.float32)
     if trace is not None:
-        fin = {k: getattr(f, k) for k in "abcdefg"}
-        values = {k: np.ascontiguousarray(_var(regs, v, 1 if k == "g" else 3).T)
-                  for k, v in fin.items()}
+        values = {}
+        for k in "abcdefg":
+            var = v.get(k) or _var(regs, getattr(f, k), rgb)
+            values[k] = np.ascontiguousarray(np.stack(list(var.values()), axis=1))
         if "final_product" in regs:
             values["final_product"] = regs["final_product"].T.copy()
         if "color_sum" in regs:

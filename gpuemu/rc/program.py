@@ -3,7 +3,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from . import ir, ops
+from ..lang.terms import evaluate
+from . import ir, semantics as sem
 from .formatter import format_program
 from .interpreter import run_interpreter
 from .plan import REGISTER_INPUTS, make_plan
@@ -125,9 +126,8 @@ class RegisterCombiners:
         regs = {}
         for name in ir.REGISTER_SLOTS:
             if name in registers:
-                v = ops.load_clamp(np.asarray(registers[name], np.float32).T)
-                if hardware:
-                    v = ops.quantize9(v)
+                v = np.asarray(registers[name], np.float32).T
+                v = evaluate(sem.LOAD, [[v]], sem.CONSTANTS, sem.resolver(hardware))
                 regs[name] = np.ascontiguousarray(v, np.float32)
             else:
                 regs[name] = np.zeros((4, n), np.float32)
@@ -149,7 +149,7 @@ class RegisterCombiners:
             ``"tex3"``, ``"fog"`` (fog color, fog factor in alpha). Clamped to [-1, 1].
         precision : {"float", "hardware"}
             ``"float"``: the spec's arithmetic in float32. ``"hardware"``: every register
-            load and write quantized to NV2x's 9-bit k/255 (:func:`ops.quantize9`).
+            load and write quantized to NV2x's 9-bit k/255 (:func:`~gpuemu.rc.semantics.quantize9`).
         engine : {"numpy", "numba"}
             The vectorised interpreter or the compiled kernel (bit-identical results).
         record : bool
@@ -176,7 +176,7 @@ class RegisterCombiners:
             raise ValueError(f"stage_constants must be 'clamp' or 'frac', got {stage_constants!r}")
         st, fin = self.constants(constants, stage_constants)
         if hardware:
-            st, fin = ops.quantize9(st), ops.quantize9(fin)
+            st, fin = sem.quantize9(st), sem.quantize9(fin)
         if engine == "numba" and not record:
             self._check(registers)
             from .compiler import run_compiled
