@@ -9,50 +9,40 @@ lookups call :func:`gpuemu.texture.kernels.sample` on the four arrays of ``tex.p
 textures, offset matrices, scales, biases and eye vectors are passed as data, so the cache key
 is the plan alone (the sampler's filters and wraps are read from ``iparams`` at run time).
 
-The per-operation arithmetic is the functions of :mod:`.ops`, njit-ed, which the NumPy
-interpreter applies to arrays: both executors give bit-identical float32 results.
+What each operation computes is printed from its row of :data:`gpuemu.ts.semantics.TABLE`
+(:func:`gpuemu.lang.terms.render`): calls of the element functions the NumPy interpreter
+evaluates on arrays, compiled by Numba into the kernel: both executors give bit-identical
+float32 results.
 """
 from __future__ import annotations
 
 import numpy as np
 
-from ..runtime import jit, jit_generated
+from ..runtime import jit_generated
 from ..pipeline.lanes import LaneCode, indent
-from . import ir, ops
-from .plan import CONVENTIONAL
+from ..lang.terms import render
+from . import semantics as sem
 
 __all__ = ["compile_plan", "kernel_source", "kernel_arguments", "lane_code", "cache_info"]
 
 _JIT = dict(fastmath=False, error_model="numpy", nogil=True)
-_OPS = {name: jit(**_JIT)(getattr(ops, name)) for name in (
-    "clamp01", "project", "dot3", "expand_normal", "signed_hilo_z", "offset_coord",
-    "offset_scale_factor", "reflect", "depth_replace", "depth_in_range", "cull_less",
-    "cull_gequal")}
 _CACHE: dict = {}
-NCOMP = {"ALPHA": 1, "LUMINANCE": 1, "INTENSITY": 1, "LUMINANCE_ALPHA": 2, "RGB": 3, "RGBA": 4,
-         "HILO": 2, "DSDT": 2, "DSDT_MAG": 3, "DSDT_MAG_INTENSITY": 4}
+#: Components of a fetched texel by base format.
+NCOMP = {base: sem.texel_components(base) for base in sem.SHADER_RESULTS}
 
 
 def _convert(buf, base: str) -> tuple[list, list | None]:
-    """Source expressions of the shader and RGBA results from the fetched texel (Table 3.E /
-    3.D); ``buf(k)`` is the expression of its component k."""
-    b = [buf(k) for k in range(NCOMP[base])]
-    if base == "ALPHA":
-        sh = ["F1", "F1", "F1", b[0]]
-    elif base == "LUMINANCE":
-        sh = [b[0], b[0], b[0], "F1"]
-    elif base == "INTENSITY":
-        sh = [b[0]] * 4
-    elif base == "LUMINANCE_ALPHA":
-        sh = [b[0], b[0], b[0], b[1]]
-    elif base == "RGB":
-        sh = [b[0], b[1], b[2], "F1"]
-    elif base == "RGBA":
-        sh = b
-    else:
-        sh = b + ["F0"] * (4 - len(b))
-        return sh, ([b[3]] * 4 if base == "DSDT_MAG_INTENSITY" else None)
-    return sh, sh
+    """Source expressions of the shader and RGBA results from the fetched texel
+    (:data:`~gpuemu.ts.semantics.SHADER_RESULTS`); ``buf(k)`` is the expression of its
+    component k."""
+    sh, rgba = sem.SHADER_RESULTS[base]
+
+    def text(terms):
+        return [render(t, lambda s: buf(s.comp), sem.element_name) for t in terms]
+    sh_text = text(sh)
+    if rgba is None:
+        return sh_text, None
+    return sh_text, (sh_text if rgba is sh else text(rgba))
 
 
 def kernel_arguments(units: int) -> list:
@@ -100,30 +90,46 @@ def lane_code(plans, prefix: str = "", samplers: dict | None = None) -> LaneCode
         lane.key = lane.key + (tuple(sorted(samplers.items())),)
     body = lane.body
     emit = body.append
-    kills = any(p.operation in ("CULL_FRAGMENT", "DOT_PRODUCT_DEPTH_REPLACE") for p in plans)
+    kills = any(sem.TABLE[p.operation].tests for p in plans)
     if kills:
         emit(f"{P}keep = True")
         lane.outputs[f"{P}keep"] = "keep"
     have_dot = set()
+    count = [0]
+
+    def tmp(expr):
+        count[0] += 1
+        name = f"{P}e{count[0]}"
+        emit(f"{name} = {expr}")
+        return name
 
     def coord(u, k):
         name = f"{P}tc{u}_{k}"
         lane.inputs[name] = f"tc{u}[{k}]"
         return name
 
+    def operands(p):
+        """``src(Src(k, c))`` of unit ``p.unit``'s terms (see :mod:`gpuemu.ts.semantics`)."""
+        u = p.unit
+        names = {
+            sem.TC: lambda c: coord(u, c),
+            sem.PREV: lambda c: f"{P}sh{p.previous}_{c}",
+            sem.PARAM: lambda c: f"{P}params[{u}, {c}]",
+            sem.DOT: lambda c: dot(u - 2 + c),
+            sem.EYE: lambda c: coord(u - 2 + c, 3),
+            sem.TEXEL: lambda c: f"{P}sh{u}_{c}",
+            sem.RANGE: lambda c: (f"{P}lo", f"{P}hi")[c],
+        }
+        return lambda s: names[s.k](s.comp)
+
+    def term(t, p, memo=None):
+        return render(t, operands(p), sem.element_name, tmp, memo)
+
     def dot(u):
-        if u in have_dot:
-            return f"{P}d{u}"
-        p = plans[u]
-        x, y, z = (f"{P}sh{p.previous}_{k}" for k in range(3))
-        if p.dot_mode == "hilo_unsigned":
-            z = "F1"
-        elif p.dot_mode == "hilo_signed":
-            z = f"signed_hilo_z({x}, {y})"
-        elif p.dot_mode == "expand":
-            x, y, z = (f"expand_normal({v})" for v in (x, y, z))
-        emit(f"{P}d{u} = dot3({coord(u, 0)}, {coord(u, 1)}, {coord(u, 2)}, {x}, {y}, {z})")
-        have_dot.add(u)
+        if u not in have_dot:
+            d = term(sem.DOT_PRODUCT(plans[u].dot_mode), plans[u])
+            emit(f"{P}d{u} = {d}")
+            have_dot.add(u)
         return f"{P}d{u}"
 
     def out_rgba(u, vals):
@@ -133,72 +139,36 @@ def lane_code(plans, prefix: str = "", samplers: dict | None = None) -> LaneCode
 
     for p in plans:
         u, op = p.unit, p.operation
-        cs = None
-        if op == "NONE" or (op in ir.FETCH_TARGET and not p.fetch):
+        row = sem.TABLE[op]
+        if op == "NONE" or (row.coords is not None and not p.fetch):
             continue
-        if op == "PASS_THROUGH":
-            for k in range(4):
-                emit(f"{P}sh{u}_{k} = clamp01({coord(u, k)})")
+        memo = {}
+        if row.shader is not None:
+            if op == "DOT_PRODUCT" and not p.dot:
+                continue
+            for k, t in enumerate(row.shader):
+                emit(f"{P}sh{u}_{k} = {term(t, p, memo)}")
                 lane.outputs[f"{P}sh{u}_{k}"] = f"shader{u}[{k}]"
             if p.rgba:
                 out_rgba(u, [f"{P}sh{u}_{k}" for k in range(4)])
             continue
-        s, t, r, q = (f"{P}tc{u}_{k}" for k in range(4))
-        if op == "CULL_FRAGMENT":
-            tests = [f"cull_{'less' if m == 'LESS' else 'gequal'}({coord(u, k)})"
-                     for k, m in enumerate(p.cull_modes)]
+        tests = []
+        for test in row.tests:
+            if test == "cull":
+                tests += [render(sem.CULL_MODES[m], lambda s, k=k: coord(u, k), sem.element_name,
+                                 tmp) for k, m in enumerate(p.cull_modes)]
+            else:
+                tests.append(term(test, p, memo))
+        if row.depth is not None:
+            emit(f"{P}dr = {term(row.depth, p, memo)}")
+            lane.outputs[f"{P}dr"] = "depth"
+        if tests:
             emit(f"if not ({' and '.join(tests)}):")
             emit(f"    {P}keep = False")
+        if row.coords is None:
             continue
-        if op == "TEXTURE_1D":
-            cs = [f"project({coord(u, 0)}, {coord(u, 3)})", "F0", "F0"]
-        elif op in ("TEXTURE_2D", "TEXTURE_RECTANGLE"):
-            cs = [f"project({coord(u, 0)}, {coord(u, 3)})",
-                  f"project({coord(u, 1)}, {q})", "F0"]
-        elif op == "TEXTURE_3D":
-            cs = [f"project({coord(u, 0)}, {coord(u, 3)})", f"project({coord(u, 1)}, {q})",
-                  f"project({coord(u, 2)}, {q})"]
-        elif op == "TEXTURE_CUBE_MAP":
-            cs = [coord(u, 0), coord(u, 1), coord(u, 2)]
-        elif op.startswith("OFFSET_TEXTURE"):
-            v = p.previous
-            cs = [f"offset_coord({coord(u, 0)}, {P}sh{v}_0, {P}sh{v}_1, {P}params[{u}, 0], "
-                  f"{P}params[{u}, 2])",
-                  f"offset_coord({coord(u, 1)}, {P}sh{v}_0, {P}sh{v}_1, {P}params[{u}, 1], "
-                  f"{P}params[{u}, 3])", "F0"]
-        elif op == "DEPENDENT_AR_TEXTURE_2D":
-            cs = [f"{P}sh{p.previous}_3", f"{P}sh{p.previous}_0", "F0"]
-        elif op == "DEPENDENT_GB_TEXTURE_2D":
-            cs = [f"{P}sh{p.previous}_1", f"{P}sh{p.previous}_2", "F0"]
-        elif op == "DOT_PRODUCT":
-            if p.dot:
-                d = dot(u)
-                emit(f"{P}sh{u}_0 = {d}")
-                lane.outputs[f"{P}sh{u}_0"] = f"shader{u}[0]"
-            continue
-        elif op in ("DOT_PRODUCT_TEXTURE_2D", "DOT_PRODUCT_TEXTURE_RECTANGLE"):
-            cs = [dot(u - 1), dot(u), "F0"]
-        elif op in ("DOT_PRODUCT_TEXTURE_CUBE_MAP", "DOT_PRODUCT_TEXTURE_3D"):
-            cs = [dot(u - 2), dot(u - 1), dot(u)]
-        elif op == "DOT_PRODUCT_DIFFUSE_CUBE_MAP":
-            cs = [dot(u - 1), dot(u), dot(u + 1)]
-        elif op in ("DOT_PRODUCT_REFLECT_CUBE_MAP", "DOT_PRODUCT_CONST_EYE_REFLECT_CUBE_MAP"):
-            n3 = (dot(u - 2), dot(u - 1), dot(u))
-            if op == "DOT_PRODUCT_REFLECT_CUBE_MAP":
-                e3 = (coord(u - 2, 3), coord(u - 1, 3), coord(u, 3))
-            else:
-                e3 = (f"{P}params[{u}, 6]", f"{P}params[{u}, 7]", f"{P}params[{u}, 8]")
-            emit(f"{P}c{u}_0, {P}c{u}_1, {P}c{u}_2 = reflect({', '.join(n3)}, {', '.join(e3)})")
-            cs = [f"{P}c{u}_0", f"{P}c{u}_1", f"{P}c{u}_2"]
-        elif op == "DOT_PRODUCT_DEPTH_REPLACE":
-            emit(f"{P}dr = depth_replace({dot(u - 1)}, {dot(u)})")
-            lane.outputs[f"{P}dr"] = "depth"
-            emit(f"if not depth_in_range({P}dr, {P}lo, {P}hi):")
-            emit(f"    {P}keep = False")
-            continue
-        else:  # pragma: no cover
-            raise AssertionError(op)
-        if op in CONVENTIONAL:
+        cs = [term(t, p, memo) for t in row.coords]
+        if row.conventional:
             lod = f"{P}lod{u}"
             lane.inputs[lod] = f"lod{u}"
         else:
@@ -218,14 +188,11 @@ def lane_code(plans, prefix: str = "", samplers: dict | None = None) -> LaneCode
         for k in range(4):
             emit(f"{P}sh{u}_{k} = {sh[k]}")
             lane.outputs[f"{P}sh{u}_{k}"] = f"shader{u}[{k}]"
-        if op in ("OFFSET_TEXTURE_2D_SCALE", "OFFSET_TEXTURE_RECTANGLE_SCALE"):
-            emit(f"{P}sc{u} = offset_scale_factor({P}params[{u}, 5], {P}params[{u}, 4], "
-                 f"{P}sh{p.previous}_2)")
-            rg = [f"{P}sc{u} * {P}sh{u}_0", f"{P}sc{u} * {P}sh{u}_1", f"{P}sc{u} * {P}sh{u}_2",
-                  f"{P}sh{u}_3"]
+        if row.rgba is not None:
+            rg = [term(t, p, memo) for t in row.rgba]
         if p.rgba and rg is not None:
             out_rgba(u, rg)
-    lane.env = dict(_OPS, np=np, F0=ops.F0, F1=ops.F1, FNAN=np.float32(np.nan),
+    lane.env = dict(sem.ELEMENTS, np=np, F0=sem.F0, F1=sem.F1, FNAN=np.float32(np.nan),
                     sample=_sampler())
     if samplers:
         lane.env.update(tcg.ENV)
