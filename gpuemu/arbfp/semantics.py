@@ -36,6 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ..lang import terms as _terms
+from ..lang.terms import Call, Const, Src
 from .._elementwise import element, f32, f64, frexp32, select, to_f32, to_i32
 from . import ir
 
@@ -298,29 +300,6 @@ def lit_z(x, y, w):
 # ---------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class Src:
-    """Component ``comp`` (0..3, after swizzle and negation) of source operand ``k``."""
-
-    k: int
-    comp: int
-
-
-@dataclass(frozen=True)
-class Const:
-    """A constant: ``"ZERO"`` or ``"ONE"``."""
-
-    name: str
-
-
-@dataclass(frozen=True)
-class Call:
-    """``fn(*args)`` of an element function."""
-
-    fn: object
-    args: tuple
-
-
-@dataclass(frozen=True)
 class Operation:
     """What one opcode reads and writes.
 
@@ -412,6 +391,9 @@ def _table() -> dict:
 
 TABLE = _table()
 
+#: The operands of a term (``gpuemu.lang.terms.refs``).
+_refs = _terms.refs
+
 #: Every element function a term may call, by the name generated kernels use.
 ELEMENTS = {f.__name__: f for f in (
     add, sub, mul, neg, lrp, cmp, vmax, vmin, sge, slt, absolute, flr, frc, rcp, rsq, ex2,
@@ -431,14 +413,6 @@ def terms_for(ins: ir.Instruction, want) -> dict:
     return {c: op.results[c] for c in sorted(want)}
 
 
-def _refs(term, out: set) -> None:
-    if isinstance(term, Src):
-        out.add(term)
-    elif isinstance(term, Call):
-        for a in term.args:
-            _refs(a, out)
-
-
 def source_components(ins: ir.Instruction, k: int, want) -> frozenset:
     """Components (after swizzle) of source ``k`` that the written components ``want`` need
     (TEX/TXP/TXB and KIL read all four)."""
@@ -447,20 +421,10 @@ def source_components(ins: ir.Instruction, k: int, want) -> frozenset:
         return frozenset(range(4))
     refs: set = set()
     for term in terms_for(ins, want).values():
-        _refs(term, refs)
+        _terms.refs(term, refs)
     return frozenset(r.comp for r in refs if r.k == k)
 
 
 def evaluate(term, sources, memo: dict | None = None):
     """The value of ``term`` on arrays: ``sources[k][c]`` is component c of source k."""
-    if isinstance(term, Src):
-        return sources[term.k][term.comp]
-    if isinstance(term, Const):
-        return CONSTANTS[term.name]
-    if memo is None:
-        memo = {}
-    value = memo.get(term)
-    if value is None:
-        value = term.fn(*[evaluate(a, sources, memo) for a in term.args])
-        memo[term] = value
-    return value
+    return _terms.evaluate(term, sources, CONSTANTS, None, memo)

@@ -42,6 +42,8 @@ from dataclasses import dataclass
 import numpy as np
 from numba.extending import overload
 
+from ..lang import terms as _terms
+from ..lang.terms import Call, Const, Src
 from .._elementwise import (as_f32, as_f64, as_i32, as_i64, element, f32, f64, select,
                             to_f32, to_i32)
 
@@ -434,39 +436,6 @@ def lit_z(x, y, w):
 # ---------------------------------------------------------------------------------------------
 
 @dataclass(frozen=True)
-class Src:
-    """Component ``comp`` (0..3, after swizzle and negation) of source operand ``k``."""
-
-    k: int
-    comp: int
-
-
-@dataclass(frozen=True)
-class Const:
-    """A constant result component: ``"ZERO"`` or ``"ONE"`` (see :data:`CONSTANTS`)."""
-
-    name: str
-
-
-@dataclass(frozen=True)
-class Call:
-    """``fn(*args)``; ``out`` picks one value of a function returning a tuple.
-
-    ``fn`` is an element function, or ``"add"`` / ``"mul"``: the float32 ``+`` / ``*`` of the
-    rounding mode (:data:`ARITHMETIC`).
-    """
-
-    fn: object
-    args: tuple
-    out: int | None = None
-
-    @property
-    def base(self) -> "Call":
-        """The call without its ``out`` selection (what is evaluated once)."""
-        return self if self.out is None else Call(self.fn, self.args)
-
-
-@dataclass(frozen=True)
 class Operation:
     """What one opcode reads and writes.
 
@@ -568,18 +537,13 @@ def neg(x):
 
 TABLE = _ops()
 
+#: The operands of a term (``gpuemu.lang.terms.refs``; the interpreter's dead-code pass).
+_refs = _terms.refs
+
 #: Every element function a term may call, by the name generated kernels use.
 ELEMENTS = {f.__name__: f for f in (
     fadd_n, fmul_n, fadd_z, fmul_z, rcp, rsq, rcc, vmin, vmax, slt, sge, absolute, arl,
     exp3, log3, lit_y, lit_z, neg, flush)}
-
-
-def _refs(term, out: set) -> None:
-    if isinstance(term, Src):
-        out.add(term)
-    elif isinstance(term, Call):
-        for a in term.args:
-            _refs(a, out)
 
 
 def terms_for(opcode: str, want) -> dict:
@@ -593,7 +557,7 @@ def source_components(opcode: str, k: int, result) -> frozenset:
     produce the ``result`` components (0..3) of its destination."""
     refs: set = set()
     for term in terms_for(opcode, result).values():
-        _refs(term, refs)
+        _terms.refs(term, refs)
     return frozenset(r.comp for r in refs if r.k == k)
 
 
@@ -610,16 +574,4 @@ def evaluate(term, sources, rounding: str = "nearest", memo: dict | None = None)
         Shared between the components of one instruction, so that a call they share (DP4's
         sum, EXP's tuple) is evaluated once.
     """
-    if isinstance(term, Src):
-        return sources[term.k][term.comp]
-    if isinstance(term, Const):
-        return CONSTANTS[term.name]
-    if memo is None:
-        memo = {}
-    base = term.base
-    value = memo.get(base)
-    if value is None:
-        fn = ARITHMETIC[rounding][term.fn] if isinstance(term.fn, str) else term.fn
-        value = fn(*[evaluate(a, sources, rounding, memo) for a in term.args])
-        memo[base] = value
-    return value if term.out is None else value[term.out]
+    return _terms.evaluate(term, sources, CONSTANTS, ARITHMETIC[rounding].__getitem__, memo)
