@@ -97,31 +97,8 @@ def linear_axis(u, n, wrap, bits):
     return _linear_axis(u, n, _WRAP_INDEX_MOD[wrap], bits)
 
 
-@_jit
-def cube_face(rx, ry, rz):
-    """Table 3.20: (face index 0..5, s, t). Ties go to x, then y; a zero component's sign is
-    taken as positive (``>= 0``), so -0.0 selects the positive face."""
-    ax = abs(rx)
-    ay = abs(ry)
-    az = abs(rz)
-    if ax >= ay and ax >= az:
-        if rx >= F0:
-            face, sc, tc, ma = 0, -rz, -ry, ax
-        else:
-            face, sc, tc, ma = 1, rz, -ry, ax
-    elif ay >= az:
-        if ry >= F0:
-            face, sc, tc, ma = 2, rx, rz, ay
-        else:
-            face, sc, tc, ma = 3, rx, -rz, ay
-    else:
-        if rz >= F0:
-            face, sc, tc, ma = 4, rx, -ry, az
-        else:
-            face, sc, tc, ma = 5, -rx, -ry, az
-    s = (sc / ma + F1) * FHALF
-    t = (tc / ma + F1) * FHALF
-    return face, s, t
+#: Table 3.20 (:func:`gpuemu.texture.semantics.cube_face`, compiled for scalars here).
+cube_face = _sem.cube_face
 
 
 @_jit

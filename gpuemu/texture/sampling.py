@@ -155,25 +155,12 @@ def sample_image(p: PackedTexture, image: np.ndarray, linear: bool, s: np.ndarra
 
 
 def cube_face(rx: np.ndarray, ry: np.ndarray, rz: np.ndarray):
-    """Table 3.20 per lane: (face int64 (N,), s float32 (N,), t float32 (N,)).
-
-    Ties go to the x axis, then y; a zero component counts as positive (``>= 0``).
-    """
-    ax, ay, az = np.abs(rx), np.abs(ry), np.abs(rz)
-    is_x = (ax >= ay) & (ax >= az)
-    is_y = ~is_x & (ay >= az)
-    is_z = ~is_x & ~is_y
-    px, py, pz = rx >= F0, ry >= F0, rz >= F0
-    face = np.where(is_x, np.where(px, 0, 1), np.where(is_y, np.where(py, 2, 3),
-                                                        np.where(pz, 4, 5))).astype(np.int64)
-    sc = np.where(is_x, np.where(px, -rz, rz), np.where(is_y, rx, np.where(pz, rx, -rx)))
-    tc = np.where(is_x, -ry, np.where(is_y, np.where(py, rz, -rz), -ry))
-    ma = np.where(is_x, ax, np.where(is_y, ay, az))
+    """Table 3.20 per lane: (face int64 (N,), s float32 (N,), t float32 (N,)); the rule is
+    :func:`gpuemu.texture.semantics.cube_face`, evaluated on arrays."""
     with np.errstate(divide="ignore", invalid="ignore"):
-        s = (sc / ma + F1) * FHALF
-        t = (tc / ma + F1) * FHALF
-    del is_z
-    return face, s.astype(np.float32), t.astype(np.float32)
+        face, s, t = sem.cube_face(np.asarray(rx, np.float32), np.asarray(ry, np.float32),
+                                    np.asarray(rz, np.float32))
+    return np.asarray(face, np.int64), np.asarray(s, np.float32), np.asarray(t, np.float32)
 
 
 def sample(p: PackedTexture, coords: np.ndarray, lod: np.ndarray | None = None) -> np.ndarray:

@@ -55,7 +55,7 @@ from .packed import (
     WRAP_CLAMP_TO_BORDER, WRAP_CLAMP_TO_EDGE, WRAP_MIRRORED_REPEAT, WRAP_REPEAT,
 )
 
-__all__ = ["Wrap", "WRAPS", "Filter", "FILTERS", "MIP_NONE", "MIP_NEAREST", "MIP_LINEAR",
+__all__ = ["cube_face", "Wrap", "WRAPS", "Filter", "FILTERS", "MIP_NONE", "MIP_NEAREST", "MIP_LINEAR",
            "WRAP_FOLD", "WRAP_MIRROR", "WRAP_CLAMPS", "WRAP_LO", "WRAP_HI", "WRAP_INDEX_MOD",
            "FILTER_IS_LINEAR", "FILTER_MIPMAP", "ENV",
            "wrap_coord", "nearest_index", "quantize_weight", "linear_axis", "texel_row",
@@ -134,6 +134,31 @@ def wrap_coord(s, nf, fold, mirror, clamp, lo, hi, rect):
     if clamp:
         u = minimum(maximum(u, lo), nf + hi)
     return u
+
+
+# ------------------------------------------------------------------ cube maps (3.8.6)
+@element
+def cube_face(rx, ry, rz):
+    """Table 3.20: (face 0..5, s, t) of the direction (rx, ry, rz). The major axis is the
+    largest magnitude, ties going to x, then y; a zero component's sign counts as positive
+    (``>= 0``: -0.0 selects the positive face). Face: 0 +x, 1 -x, 2 +y, 3 -y, 4 +z, 5 -z;
+    (sc, tc) per face as the table gives them; s = (sc / |ma| + 1) / 2, t likewise (a zero
+    direction gives NaN, IEEE). On arrays the face comes back as int64."""
+    ax = abs(rx)
+    ay = abs(ry)
+    az = abs(rz)
+    is_x = (ax >= ay) & (ax >= az)
+    is_y = select(is_x, False, ay >= az)
+    px = rx >= F0
+    py = ry >= F0
+    pz = rz >= F0
+    face = select(is_x, select(px, 0, 1), select(is_y, select(py, 2, 3), select(pz, 4, 5)))
+    sc = select(is_x, select(px, -rz, rz), select(is_y, rx, select(pz, rx, -rx)))
+    tc = select(is_x, -ry, select(is_y, select(py, rz, -rz), -ry))
+    ma = select(is_x, ax, select(is_y, ay, az))
+    s = (sc / ma + F1) * FHALF
+    t = (tc / ma + F1) * FHALF
+    return to_i64(face), s, t
 
 
 # ------------------------------------------------------------------ filters (3.8.8, 3.8.9)
