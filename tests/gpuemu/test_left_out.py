@@ -258,7 +258,7 @@ def test_fragment_ops_blend_loads_only_what_the_factors_read():
     assert "d0 =" not in src and "s3 =" not in src and "c1 = cc[1]" in src and "c3" not in src
     state.blend.equation = gl.MAX            # MIN/MAX ignore the factors
     src = _src(fb, state)
-    assert "cc[" not in src and "d3" not in src and "max(s0, d0)" in src
+    assert "cc[" not in src and "d3" not in src and "maximum(s0, d0)" in src
 
 
 def test_fragment_ops_blend_with_pruned_loads_gives_the_numpy_bits():
