@@ -19,7 +19,7 @@ from pathlib import Path
 import pytest
 
 HERE = Path(__file__).resolve().parent.parent
-PHASES = ("vertex", "raster", "fragment", "blend", "fetch", "total")
+PHASES = ("vertex", "raster", "fragment", "blend", "fused", "fetch", "total")
 
 _CHILD = r"""
 import hashlib, json, sys

@@ -18,7 +18,7 @@ import time
 
 import pytest
 
-PHASES = ("arrays", "setup", "sort", "vertex", "raster", "fragment", "blend", "fetch", "total")
+PHASES = ("arrays", "setup", "sort", "vertex", "raster", "fragment", "blend", "fused", "fetch", "total")
 
 
 def bench_time(repeats: int = 6, size=(256, 256), path: str = "geforce3", out=sys.stdout):

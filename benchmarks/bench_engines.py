@@ -24,7 +24,7 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(__file__))
 
-PHASES = ("setup", "sort", "vertex", "raster", "fragment", "blend", "fetch")
+PHASES = ("setup", "sort", "vertex", "raster", "fragment", "blend", "fused", "fetch")
 
 
 def bench(n=32, size=512, repeats=3, paths=("geforce3", "float"), out=sys.stdout):

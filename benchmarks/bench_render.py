@@ -12,7 +12,7 @@ import time
 
 import pytest
 
-PHASES = ("setup", "sort", "vertex", "raster", "fragment", "blend", "fetch", "total")
+PHASES = ("setup", "sort", "vertex", "raster", "fragment", "blend", "fused", "fetch", "total")
 
 
 def bench(sizes=(512, 800), paths=("geforce3", "radeon8500", "float"), out=sys.stdout):

@@ -14,7 +14,7 @@ import sys
 import numpy as np
 import pytest
 
-PHASES = ("vertex", "raster", "fragment", "blend", "fetch", "total")
+PHASES = ("vertex", "raster", "fragment", "blend", "fused", "fetch", "total")
 
 
 def bench(size: int = 512, repeats: int = 3, out=sys.stdout) -> dict:

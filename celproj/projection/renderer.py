@@ -573,7 +573,7 @@ class Renderer:
         order = np.asarray(order, np.int64)
         per = max(int(opts.batch_cells), 1)
         stage = {"vertex": 0.0, "geometry": 0.0, "raster": 0.0, "interpolate": 0.0,
-                 "shade": 0.0, "ops": 0.0}
+                 "shade": 0.0, "ops": 0.0, "fused": 0.0}
         counts = {"vertices": 0, "primitives": 0, "culled": 0, "fragments": 0, "killed": 0,
                   "blended": 0, "written": 0, "clipped": 0, "precull": 0}
         ar12 = np.arange(12, dtype=np.uint32)
@@ -624,6 +624,9 @@ class Renderer:
         times["raster"] = stage["raster"] + stage["interpolate"]
         times["fragment"] = stage["shade"]
         times["blend"] = stage["ops"]
+        # the fused engine's routine: rasterize, shade and blend in one (its triangle set-up
+        # and binning count as raster)
+        times["fused"] = stage["fused"]
         times["fetch"] = max(draw - sum(stage.values()), 0.0)
         return counts
 

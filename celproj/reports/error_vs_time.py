@@ -262,7 +262,7 @@ def _median(values):
     return float(np.median(np.asarray(values, np.float64))) if values else math.nan
 
 
-PHASES = ("setup", "sort", "vertex", "raster", "fragment", "blend", "fetch")
+PHASES = ("setup", "sort", "vertex", "raster", "fragment", "blend", "fused", "fetch")
 
 
 def _render_kwargs(s: Setting, camera, tf) -> dict:
