@@ -48,6 +48,16 @@ def lane_chunks(n: int, threads: int | None = None,
     return [(bounds[i], bounds[i + 1]) for i in range(k)]
 
 
+def _block_interrupts() -> None:
+    """A lane thread blocks SIGINT, so the kernel delivers Ctrl-C to the main thread (the only
+    one where Python runs signal handlers): delivered to a lane thread, it would not interrupt
+    the main thread's blocking read of a terminal, and an interactive session (``gpuemu
+    debug``) would not see it until the next key."""
+    import signal
+    if hasattr(signal, "pthread_sigmask"):
+        signal.pthread_sigmask(signal.SIG_BLOCK, {signal.SIGINT})
+
+
 def run_lanes(call: Callable[[int, int], Any], n: int, threads: int | None = None,
               min_lanes: int | None = None) -> None:
     """Run ``call(start, stop)`` over contiguous chunks of ``n`` independent lanes, on a
@@ -71,8 +81,9 @@ def run_lanes(call: Callable[[int, int], Any], n: int, threads: int | None = Non
                     _pool[0][0].shutdown(wait=False)
                 _pool.clear()
             _pool.append((ThreadPoolExecutor(max_workers=len(chunks),
-                                             thread_name_prefix="gpuemu-lanes"), len(chunks),
-                          os.getpid()))
+                                             thread_name_prefix="gpuemu-lanes",
+                                             initializer=_block_interrupts),
+                          len(chunks), os.getpid()))
         pool = _pool[0][0]
     futures = [pool.submit(call, a, b) for a, b in chunks[1:]]
     call(*chunks[0])

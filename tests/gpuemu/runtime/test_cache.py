@@ -427,3 +427,25 @@ def test_run_lanes_in_a_forked_child():
         os.waitpid(pid, 0)
         pytest.fail("run_lanes hung in a forked child")
     assert os.waitstatus_to_exitcode(status) == 0
+
+
+@pytest.mark.skipif(not hasattr(__import__("signal"), "pthread_sigmask"),
+                    reason="needs pthread_sigmask")
+def test_lane_threads_leave_ctrl_c_to_the_main_thread():
+    # SIGINT delivered to a lane thread would not interrupt the main thread's blocking read
+    # of a terminal (gpuemu debug): the lane threads block it, the main thread does not
+    import signal
+    import threading
+
+    from gpuemu.runtime.lanes import run_lanes
+
+    seen = {}
+
+    def call(a, b):
+        seen[threading.current_thread().name] = signal.SIGINT in signal.pthread_sigmask(
+            signal.SIG_BLOCK, [])
+
+    run_lanes(call, 4, threads=4, min_lanes=1)
+    main = threading.current_thread().name
+    assert seen.pop(main) is False
+    assert seen and all(seen.values()), seen          # every lane thread (a thread may run two)
