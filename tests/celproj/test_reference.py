@@ -9,7 +9,7 @@ from __future__ import annotations
 import numba
 import numpy as np
 import pytest
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as hst
 
 from celproj.projection.camera import Camera, ortho
@@ -36,12 +36,13 @@ def aligned_camera(W=16, near=1.0, far=5.0, left=-9 / 16, width=2.0):
     return Camera(mv, ortho(left, left + width, left, left + width, near, far), (0, 0, W, W))
 
 
-def test_rays(cam):
-    """Origins (H, W, 3) on the near plane, direction, near-to-far length, from the matrices."""
+def test_rays(cam, perturb=(0.0, 0.0)):
+    """Origins (H, W, 3) on the near plane, direction, near-to-far length, from the matrices
+    (``perturb``: the window point moved by (dx, dy) pixels)."""
     inv = np.linalg.inv(cam.projection @ cam.modelview)
     _, _, W, H = cam.viewport
-    xn = 2 * (np.arange(W) + 0.5) / W - 1
-    yn = 2 * (np.arange(H) + 0.5) / H - 1
+    xn = 2 * (np.arange(W) + 0.5 + perturb[0]) / W - 1
+    yn = 2 * (np.arange(H) + 0.5 + perturb[1]) / H - 1
     X, Y = np.meshgrid(xn, yn)
     near = np.stack([X, Y, -np.ones_like(X), np.ones_like(X)], -1) @ inv.T
     far = np.stack([X, Y, np.ones_like(X), np.ones_like(X)], -1) @ inv.T
@@ -277,12 +278,19 @@ def test_notched_box_equals_sum_of_chords(view):
 @settings(max_examples=8, deadline=None)
 @given(az=hst.floats(-180, 180), el=hst.floats(-89, 89), zoom=hst.floats(0.8, 2.5),
        which=hst.sampled_from(["notched", "hollow"]))
+@example(az=0.0, el=0.0, zoom=0.8660254037844386, which="notched")   # rays along faces
 def test_random_views_of_non_convex_meshes_equal_sum_of_chords(az, el, zoom, which):
     mesh = const_mesh(notched_box(4) if which == "notched" else hollow_box(4))
     cam = Camera.orbit(mesh.bounds, 12, 12, az, el, zoom)
     img, st = render_reference(mesh, cam, const_tf())
-    o, d, L = test_rays(cam)
-    np.testing.assert_allclose(img, ea_const(chord_sum(mesh, o, d, L)), rtol=0, atol=1e-12)
+    exact = ea_const(chord_sum(mesh, *test_rays(cam)))
+    # A ray exactly along a face or through an edge (az = el = 0 and its like) is decided by
+    # the ray through the window point perturbed by (+eps, -eps^2) (the axis-view test
+    # below): per pixel, the image is the sum of chords of the ray or of the perturbed ray.
+    perturbed = ea_const(chord_sum(mesh, *test_rays(cam, (1e-7, -1e-13))))
+    ok = np.all(np.abs(img - exact) <= 1e-12, axis=-1) | \
+        np.all(np.abs(img - perturbed) <= 1e-12, axis=-1)
+    assert ok.all(), (np.argwhere(~ok)[:5], img[~ok][:3], exact[~ok][:3], perturbed[~ok][:3])
     assert st["step_cap_pixels"] == 0
 
 
