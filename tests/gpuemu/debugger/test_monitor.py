@@ -471,9 +471,11 @@ def test_print_expression_errors_and_no_python_eval(session):
 #: makes it the controlling terminal, then becomes the program: so Ctrl-C (byte 3) on the
 #: terminal is a SIGINT to the program, as in a shell. (Python code between fork and exec in a
 #: process with threads, as pty.fork needs, could hang; this runs after the exec.)
-#: SIGINT back to its default first: a parent that ignores it (a test runner's worker) would
-#: hand the ignored disposition on through exec, and Ctrl-C would do nothing.
+#: SIGINT back to its default and unblocked first, as a shell's child starts: a parent that
+#: ignores it or blocks it (a test runner's worker; its signal mask depends on which tests ran
+#: in it before) would hand that on through exec, and Ctrl-C would do nothing.
 _CTTY = ("import os, signal, sys; signal.signal(signal.SIGINT, signal.SIG_DFL); "
+         "signal.pthread_sigmask(signal.SIG_UNBLOCK, {signal.SIGINT}); "
          "os.close(os.open(os.ttyname(0), os.O_RDWR)); "
          "os.execv(sys.argv[1], sys.argv[1:])")
 
